@@ -1,0 +1,132 @@
+"""The `macoplanner` command: one entry point, one verb per job (DESIGN.md §5).
+
+Exit codes: 0 success, 1 the answer is no, 2 unusable input, 3 internal error. Verbs import
+their machinery lazily so that `lint`, `fmt`, `check` and `test` start fast and never load
+torch, mujoco or open3d.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+EXIT_OK, EXIT_NO, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+
+
+class UsageError(Exception):
+    """A usage mistake: exit 2 with the message, never a traceback."""
+
+
+def _lint(args: argparse.Namespace) -> int:
+    from macoplanner.compiler.lint.command import run_lint
+
+    return run_lint(args)
+
+
+def _fmt(args: argparse.Namespace) -> int:
+    from macoplanner.compiler.fmt.command import run_fmt
+
+    return run_fmt(args)
+
+
+def _optional(module: str, attr: str) -> Callable[[argparse.Namespace], int]:
+    def call(args: argparse.Namespace) -> int:
+        import importlib
+
+        return getattr(importlib.import_module(module), attr)(args)
+
+    return call
+
+
+def _add_format(p: argparse.ArgumentParser, *extra: str) -> None:
+    p.add_argument("--format", choices=("human", "json", *extra), default="human",
+                   help="output format (default: human)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="macoplanner",
+        description="Compile equipment manuals into specs, verify robot plans against them.",
+    )
+    from macoplanner import __version__
+
+    parser.add_argument("--version", action="version", version=f"macoplanner {__version__}")
+    sub = parser.add_subparsers(dest="verb", metavar="VERB")
+    import importlib
+    import importlib.util
+
+    p = sub.add_parser("lint", help="parse spec files and run all static checks")
+    p.add_argument("paths", nargs="*", metavar="PATH")
+    _add_format(p, "sarif")
+    p.add_argument("--fail-level", choices=("error", "warning"), default="error",
+                   help="lowest severity that makes the exit code 1 (default: error)")
+    p.add_argument("--summary", action="store_true", help="print the inventory of each device")
+    p.add_argument("--explain", metavar="CODE", help="explain a diagnostic code and exit")
+    p.add_argument("--no-semantic", action="store_true",
+                   help="skip the semantic checks (automata, z3, procedure replay)")
+    p.set_defaults(func=_lint)
+
+    p = sub.add_parser("fmt", help="canonical formatting of spec files")
+    p.add_argument("paths", nargs="+", metavar="PATH")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--check", action="store_true", help="exit 1 if a file is not formatted")
+    mode.add_argument("--diff", action="store_true", help="print a unified diff")
+    mode.add_argument("--write", action="store_true", help="rewrite files in place (atomic)")
+    p.set_defaults(func=_fmt)
+
+    if importlib.util.find_spec("macoplanner.compiler.ltlf.cli") is not None:
+        from macoplanner.compiler.ltlf.cli import add_parser as add_ltl_parser
+
+        add_ltl_parser(sub)
+
+    for verb, module, helptext in _LATER_VERBS:
+        if importlib.util.find_spec(module) is None:
+            continue
+        mod = importlib.import_module(module)  # command modules import nothing heavy
+        p = sub.add_parser(verb, help=helptext)
+        mod.add_arguments(p)
+        p.set_defaults(func=_optional(module, "run"))
+    return parser
+
+
+# Verbs whose modules register their own arguments: (verb, module, help).
+_LATER_VERBS: list[tuple[str, str, str]] = [
+    ("check", "macoplanner.checker.command", "verify a plan against the specs"),
+    ("test", "macoplanner.checker.spec_tests", "run the tests written inside spec files"),
+    ("fuzz", "macoplanner.checker.fuzz", "differential fuzzing of the verifier"),
+    ("export", "macoplanner.compiler.pddl.command", "export PDDL domain and problem"),
+    ("reach", "macoplanner.planner_bridge.reach", "Fast Downward reachability diagnosis"),
+    ("plan", "macoplanner.planner_bridge.command", "propose, verify and repair a plan"),
+]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as e:  # argparse: usage errors exit 2, --help exits 0
+        return int(e.code or 0)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_INPUT
+    try:
+        return args.func(args)
+    except UsageError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:
+        return EXIT_OK
+    except Exception as e:  # internal error: exit 3, never a verdict
+        import traceback
+
+        print(f"internal error: {type(e).__name__}: {e}", file=sys.stderr)
+        print("this is a bug in macoplanner; details follow", file=sys.stderr)
+        traceback.print_exc(file=sys.stderr)
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,120 @@
+"""Every diagnostic code, in one table: `lint --explain CODE` and SARIF rule metadata read it.
+
+Codes are stable: tests, CI configurations and users' suppressions refer to them.
+E0xx: spec text (syntax, names, types); E04x: provenance; E05x: layout; E06x: semantics;
+E1xx: plans, tasks and state documents.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Code:
+    code: str
+    name: str
+    severity: str
+    summary: str
+    explanation: str
+
+
+_TABLE: list[tuple[str, str, str, str, str]] = [
+    ("E001", "syntax-error", "error", "the text does not follow the grammar",
+     "The spec file could not be parsed. The message names the token found and the tokens that "
+     "could follow at that point. Fix the text at the caret; the parser continues after the "
+     "error where it can, so later errors may be consequences of the first."),
+    ("E002", "unreadable-file", "error", "a spec, manual or included file cannot be read",
+     "The file does not exist, is not readable, or is not UTF-8 text."),
+    ("E003", "bad-include", "error", "an include names a file of another device or itself",
+     "`include \"x.maco\"` pulls device blocks of the same device from another file. The "
+     "included file must exist and declare the same device."),
+    ("E004", "bad-formula", "error", "an LTLf formula does not parse",
+     "The formula of `rule ID = ...` must follow the LTLf syntax of DESIGN.md §5: operators "
+     "! & | -> <-> X WX F G U R W Y O H S, atoms that are comparisons, names or action "
+     "patterns."),
+    ("E010", "undefined-name", "error", "a name is used but never declared",
+     "Every state variable, control, mode, procedure, rule, parameter and manual alias must be "
+     "declared in the device. The help line suggests the closest declared name."),
+    ("E011", "duplicate-name", "error", "a name is declared twice",
+     "Names of states, controls, modes, FSMs, procedures, safety clauses, parameters, rules and "
+     "tests share one namespace per device (enum values have their own)."),
+    ("E012", "not-a-value", "error", "a value does not belong to the variable or control",
+     "An enum variable or a positional control was compared with, assigned or set to a value "
+     "that is not one of its declared values or positions."),
+    ("E013", "type-mismatch", "error", "a comparison or assignment mixes types",
+     "Booleans compare with true/false, enums with their values, numbers with numbers; ordering "
+     "operators (< <= > >=) apply to numbers only; a condition must be boolean."),
+    ("E014", "unit-mismatch", "error", "a quantity has a unit of the wrong dimension",
+     "Quantities are compared after unit conversion (5 min == 300 s). A unit of another "
+     "dimension (seconds against millimetres), or an unknown unit, is an error."),
+    ("E015", "bad-interval", "error", "an interval is empty or inverted",
+     "An interval [l, r] needs l <= r; a parameter's nominal value must lie inside it and its "
+     "tolerance must be non-negative."),
+    ("E016", "default-out-of-range", "error", "a default lies outside its variable's domain",
+     "The default of a number variable must lie inside its range; the default of an enum must "
+     "be one of its values."),
+    ("E017", "wrong-control-kind", "error", "an action does not fit the control's kind",
+     "press applies to buttons, e-stops and keys; toggle to switches, selectors and key "
+     "switches; rotate to knobs and selectors; LEDs, displays and read-only controls accept no "
+     "action."),
+    ("E018", "bad-binding", "error", "a control's binding does not fit its domain",
+     "`bind VAR` makes the control's setting the state variable VAR: positions must equal the "
+     "enum's values, a knob binds a number variable of a compatible unit."),
+    ("E020", "unreachable-mode", "warning", "an FSM mode cannot be reached from the initial mode",
+     "No sequence of the FSM's transitions leads from its initial mode to this mode."),
+    ("E021", "overlapping-modes", "error", "two modes of one FSM can hold at once",
+     "The modes of an FSM must be mutually exclusive over the typed state space; the witness "
+     "shows a state in which both predicates hold."),
+    ("E022", "uncovered-state", "warning", "some states belong to no mode of an FSM",
+     "A state satisfying the witness is in no mode of the FSM, so the FSM cannot judge mode "
+     "changes from it."),
+    ("E023", "bad-fsm", "error", "an FSM refers to something that is not a mode",
+     "FSM transitions go between declared modes; the initial mode must be declared."),
+    ("E030", "unknown-control-in-procedure", "error", "a procedure step names an unknown control",
+     "Every control a procedure step acts on must be declared in the device."),
+    ("W040", "missing-provenance", "warning", "an item has no manual provenance",
+     "Every compiled item should cite its manual: `@alias:LINE-LINE \"quote\"`."),
+    ("E041", "provenance-out-of-range", "error", "a provenance span lies outside the manual",
+     "The cited lines must exist in the manual file."),
+    ("E042", "quote-not-found", "error", "the quoted text is not in the cited lines",
+     "The quote must appear in the cited lines of the manual (whitespace and line breaks are "
+     "normalized, nothing else)."),
+    ("E043", "unknown-manual", "error", "a provenance names an undeclared manual alias",
+     "Declare manuals with `manual ALIAS \"path\"` and cite them as `@ALIAS:LINES`."),
+    ("E050", "overlapping-controls", "error", "two controls overlap on the panel",
+     "The layout rectangles (or circles) of two controls intersect; a robot could not tell them "
+     "apart."),
+    ("E060", "unsatisfiable-rule", "error", "a rule can never be satisfied",
+     "No finite trace satisfies the rule, so every plan would be rejected."),
+    ("E061", "unsatisfiable-spec", "error", "the rules and the FSM admit no legal trace",
+     "From the initial state no plan satisfies all rules together with the Safety FSM."),
+    ("W062", "vacuous-rule", "warning", "a rule's trigger can never hold",
+     "The rule's antecedent is unsatisfiable under the state types, so the rule never "
+     "constrains anything."),
+    ("W063", "redundant-rule", "warning", "a rule is implied by the other rules",
+     "The rule's language includes the intersection of the other rules' languages."),
+    ("E064", "overlapping-guards", "error", "FSM guards overlap for one trigger",
+     "Two transitions from the same mode with the same trigger have guards that can hold at "
+     "once, so the FSM is nondeterministic."),
+    ("E065", "procedure-rejected", "error", "a manual procedure violates the spec's rules",
+     "Run from its precondition state, the procedure is rejected by the verifier: the spec "
+     "contradicts the manual. Both sources are reported."),
+    ("E100", "invalid-json", "error", "the document is not valid JSON",
+     "Plans, tasks and state documents are JSON objects."),
+    ("E101", "schema-error", "error", "the document does not follow its schema",
+     "Unknown keys, missing fields and wrong types are errors, never ignored."),
+    ("E102", "unknown-device", "error", "the document names a device the specs lack", ""),
+    ("E103", "unknown-control", "error", "a step names an unknown control", ""),
+    ("E104", "unknown-state", "error", "a state document names an unknown state variable", ""),
+    ("E105", "bad-value", "error", "a value is outside the control's positions or the range", ""),
+]
+
+CODES: dict[str, Code] = {row[0]: Code(*row) for row in _TABLE}
+
+
+def explain(code: str) -> str | None:
+    c = CODES.get(code.upper())
+    if c is None:
+        return None
+    return f"{c.code} ({c.name}, {c.severity}): {c.summary}\n\n{c.explanation}".rstrip()
