@@ -55,12 +55,19 @@ _TABLE: list[tuple[str, str, str, str, str]] = [
      "The default of a number variable must lie inside its range; the default of an enum must "
      "be one of its values."),
     ("E017", "wrong-control-kind", "error", "an action does not fit the control's kind",
-     "press applies to buttons, e-stops and keys; toggle to switches, selectors and key "
-     "switches; rotate to knobs and selectors; LEDs, displays and read-only controls accept no "
-     "action."),
+     "press applies to buttons, e-stops and key switches; toggle to switches, selectors and "
+     "key switches; rotate to knobs, selectors, key switches and controls that declare a "
+     "`rotation` range; LEDs, displays, sensors and read-only controls accept no action "
+     "(move_to and verify apply to every control). A toggle value must be a position of the "
+     "control, a rotate value a position or a number in the control's unit and range."),
     ("E018", "bad-binding", "error", "a control's binding does not fit its domain",
      "`bind VAR` makes the control's setting the state variable VAR: positions must equal the "
      "enum's values, a knob binds a number variable of a compatible unit."),
+    ("E019", "bad-control", "error", "a control's declaration does not fit its kind",
+     "Switches, selectors and key switches need positions `{A, B}` (or a binding to an enum "
+     "variable); knobs need a range `[l, r] unit` (or a binding to a number variable); an LED "
+     "needs `lit when C` and a display `shows VAR`; `lit` and `shows` belong to LEDs and "
+     "displays/sensors only, positions to positional kinds only; a size must be positive."),
     ("E020", "unreachable-mode", "warning", "an FSM mode cannot be reached from the initial mode",
      "No sequence of the FSM's transitions leads from its initial mode to this mode."),
     ("E021", "overlapping-modes", "error", "two modes of one FSM can hold at once",
@@ -71,8 +78,14 @@ _TABLE: list[tuple[str, str, str, str, str]] = [
      "changes from it."),
     ("E023", "bad-fsm", "error", "an FSM refers to something that is not a mode",
      "FSM transitions go between declared modes; the initial mode must be declared."),
+    ("E024", "cyclic-mode", "error", "a mode is defined in terms of itself",
+     "A mode predicate may use other modes as boolean atoms, but the definitions must not form "
+     "a cycle (A = B & x, B = A): such a mode has no meaning."),
     ("E030", "unknown-control-in-procedure", "error", "a procedure step names an unknown control",
      "Every control a procedure step acts on must be declared in the device."),
+    ("E031", "bad-step-reference", "error", "a step number names no step",
+     "`guard C then goto N` must name a step of the same procedure, and `expect rejected { "
+     "RULE at N }` a step of the test (1-based); step numbers of a procedure must be unique."),
     ("W040", "missing-provenance", "warning", "an item has no manual provenance",
      "Every compiled item should cite its manual: `@alias:LINE-LINE \"quote\"`."),
     ("E041", "provenance-out-of-range", "error", "a provenance span lies outside the manual",
@@ -84,7 +97,11 @@ _TABLE: list[tuple[str, str, str, str, str]] = [
      "Declare manuals with `manual ALIAS \"path\"` and cite them as `@ALIAS:LINES`."),
     ("E050", "overlapping-controls", "error", "two controls overlap on the panel",
      "The layout rectangles (or circles) of two controls intersect; a robot could not tell them "
-     "apart."),
+     "apart. A control with `at X, Y` (its centre) and `size W x H` occupies a W x H rectangle, "
+     "or a circle of diameter W when round (`size D`, `shape round`, a mushroom e-stop); "
+     "lengths are compared in millimetres after unit conversion, and touching is allowed. A "
+     "control declared `relation A part_of B` (an LED inside an illuminated button) may lie "
+     "inside B."),
     ("E060", "unsatisfiable-rule", "error", "a rule can never be satisfied",
      "No finite trace satisfies the rule, so every plan would be rejected."),
     ("E061", "unsatisfiable-spec", "error", "the rules and the FSM admit no legal trace",
@@ -100,6 +117,11 @@ _TABLE: list[tuple[str, str, str, str, str]] = [
     ("E065", "procedure-rejected", "error", "a manual procedure violates the spec's rules",
      "Run from its precondition state, the procedure is rejected by the verifier: the spec "
      "contradicts the manual. Both sources are reported."),
+    ("E066", "action-model-error", "error", "the action model cannot be executed",
+     "Rolling a plan out met a step the action model cannot perform: two effects set one "
+     "variable to different values at once, `=` and `+=` on one variable in one step, or "
+     "automatic transitions that never reach a fixpoint (a cycle). The spec is at fault, "
+     "not the plan."),
     ("E100", "invalid-json", "error", "the document is not valid JSON",
      "Plans, tasks and state documents are JSON objects."),
     ("E101", "schema-error", "error", "the document does not follow its schema",

@@ -58,6 +58,9 @@ class ParsedFile:
     blocks: list[DeviceBlock]
     diagnostics: list[Diagnostic]
     comments: list[Comment]
+    # The lark tree the blocks were built from (None after a syntax error): `fmt` reads the
+    # positions of clauses the IR keeps no span for (control attributes, test clauses).
+    tree: Tree | None = field(default=None, repr=False, compare=False)
 
 
 # ------------------------------------------------------------------ syntax errors
@@ -697,8 +700,10 @@ def parse_source(text: str, file: str) -> ParsedFile:
         except Exception as e:  # defensive: lark itself failed
             diags.append(Diagnostic(file, 1, 1, 1, 2, "error", "E001", f"cannot parse: {e}"))
             break
-    for m in re.finditer(r"#[^\n]*", text):
-        if _in_string(text, m.start()):
+    # Strings are matched (and skipped) too, so a `#` inside one neither starts a comment
+    # nor hides a real comment later on the same line.
+    for m in re.finditer(r'"(?:[^"\\\n]|\\.)*"|#[^\n]*', text):
+        if not m.group(0).startswith("#"):
             continue
         line = text.count("\n", 0, m.start()) + 1
         line_start = text.rfind("\n", 0, m.start()) + 1
@@ -713,7 +718,7 @@ def parse_source(text: str, file: str) -> ParsedFile:
         cause = getattr(e, "orig_exc", e)
         diags.append(Diagnostic(file, 1, 1, 1, 2, "error", "E001", f"cannot build IR: {cause}"))
         return ParsedFile(file, text, [], diags, comments)
-    return ParsedFile(file, text, blocks, diags, comments)
+    return ParsedFile(file, text, blocks, diags, comments, tree)
 
 
 def _blank_statement(text: str, line: int) -> str:
@@ -733,22 +738,6 @@ def _blank_statement(text: str, line: int) -> str:
     for k in range(i, min(j, len(lines) - 1) + 1):
         lines[k] = " " * len(lines[k])
     return "\n".join(lines)
-
-
-def _in_string(text: str, pos: int) -> bool:
-    """Whether `pos` lies inside a "..." string on its line (so `#` there is no comment)."""
-    line_start = text.rfind("\n", 0, pos) + 1
-    inside = False
-    i = line_start
-    while i < pos:
-        ch = text[i]
-        if ch == "\\" and inside:
-            i += 2
-            continue
-        if ch == '"':
-            inside = not inside
-        i += 1
-    return inside
 
 
 def parse_condition(text: str, file: str = "<condition>") -> X.Expr:

@@ -136,10 +136,18 @@ _PREC = {"implies": 1, "or": 2, "and": 3, "not": 4}
 
 
 def fmt_number(value: float) -> str:
-    """Shortest text that reads back to the same float (`300`, `2.5`, `-40`)."""
+    """Shortest text that reads back to the same float (`300`, `2.5`, `-40`).
+
+    Always positional: the spec grammar has no exponent syntax, so `1e-07` would not parse.
+    """
     if value == int(value) and abs(value) < 1e15:
         return str(int(value))
-    return repr(value)
+    text = repr(value)
+    if "e" in text:
+        from decimal import Decimal
+
+        text = format(Decimal(text), "f")
+    return text
 
 
 def operand_text(op: Quantity | Ref | BoolLit | ParamRef | Wildcard) -> str:

@@ -1,0 +1,558 @@
+"""State conditions: the one semantics of every condition the checker evaluates.
+
+Preconditions, effect guards (`when`), auto-transition triggers, safety triggers, mode
+predicates, LED logic, FSM guards, `verify` steps and the state atoms of LTLf rules are all
+lowered here, once, from the IR's expression trees into small resolved trees (`LCond`): names
+are bound to slots, enum values checked, quantities converted to the unit of the variable they
+are compared with, modes and LEDs expanded into their predicates. A lowered tree then has two
+evaluators that must agree on fully known states (a property test checks it):
+
+* `python_source` turns it into a Python expression over the state list `s` and the action
+  context `A`, compiled once per device: the fast path of the rollout.
+* `eval3` evaluates it in Kleene's three-valued logic, where `None` means "depends on an
+  unknown value": used whenever Abs() left a value unknown, so that nothing that depends on
+  an unknown value is ever silently true.
+
+Lowered trees are tuples (hashable, picklable, cheap to store in the compiled cache):
+
+    ("const", bool)                      ("truth", slot)        a boolean variable is true
+    ("cmp", op, term, term)              ("pat", index)         the step's action matches
+    ("not", c)   ("and", (c, ...))   ("or", (c, ...))           pattern `index`
+
+and terms are ("slot", i, affine|None), ("const", v), ("arg", k, affine|None) with k = 1 for
+`$value` and k = 2 for `$seconds`; an affine (scale, offset) converts a number to the unit of
+the other side. The action context is `A = (pattern bits, $value, $seconds)`.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from macoplanner.checker.symtab import Symbols
+from macoplanner.checker.unitconv import UnitTable
+from macoplanner.checker.values import UNKNOWN
+
+LCond = tuple[Any, ...]
+Term = tuple[Any, ...]
+TRUE: LCond = ("const", True)
+FALSE: LCond = ("const", False)
+NO_ACTION: tuple[int, Any, Any] = (0, None, None)
+
+_OPS: dict[str, Callable[[Any, Any], bool]] = {
+    "==": operator.eq, "!=": operator.ne, "<": operator.lt, "<=": operator.le,
+    ">": operator.gt, ">=": operator.ge,
+}
+_FLIP = {"==": "==", "!=": "!=", "<": ">", "<=": ">=", ">": "<", ">=": "<="}
+ORDERING = frozenset({"<", "<=", ">", ">="})
+
+
+class LowerError(Exception):
+    """A condition that names unknown things or mixes types; carries a diagnostic code."""
+
+    def __init__(self, code: str, message: str, span: Any = None, help: str | None = None):
+        super().__init__(message)
+        self.code = code
+        self.message = message
+        self.span = span
+        self.help = help
+
+
+@dataclass(frozen=True)
+class VType:
+    """What a subject of a comparison holds: enum values, a boolean, a number in a unit, or a
+    condition (a mode or an LED, compared with true/false or ON/OFF)."""
+
+    kind: str  # "enum" | "bool" | "number" | "cond" | "led" | "any"
+    values: tuple[str, ...] = ()
+    unit: str | None = None
+
+
+# ------------------------------------------------------------------ lowering
+
+
+class Lowerer:
+    """IR expressions → lowered trees, against one device's symbols.
+
+    `patterns` allocates pattern indices (compile time); without it, as for a plan's `verify`
+    condition, an action pattern is false, since no pattern matches a verify step. `value`
+    types `$value` inside an action rule; `seconds` allows `$seconds` (wait rules).
+    """
+
+    def __init__(self, symbols: Symbols, units: UnitTable, patterns: Any = None, *,
+                 value: VType | None = None, seconds: bool = False,
+                 modes: Any = None) -> None:
+        self.sym = symbols
+        self.units = units
+        self.patterns = patterns
+        self.value = value
+        self.seconds = seconds
+        self.modes = modes  # compile time: lowers modes and LEDs on first use (`Definitions`)
+
+    def with_args(self, value: VType | None, seconds: bool) -> Lowerer:
+        return Lowerer(self.sym, self.units, self.patterns, value=value, seconds=seconds,
+                       modes=self.modes)
+
+    def _led(self, name: str, span: Any) -> LCond:
+        if self.modes is not None:
+            return self.modes.lower(name, span)
+        return self.sym.controls[name].lit
+
+    # -- conditions
+    def lower(self, e: Any) -> LCond:
+        from macoplanner.ir_schema import expr as X
+
+        if isinstance(e, X.BoolLit):
+            return TRUE if e.value else FALSE
+        if isinstance(e, X.Not):
+            return negate(self.lower(e.arg))
+        if isinstance(e, X.And):
+            return conj([self.lower(a) for a in e.args])
+        if isinstance(e, X.Or):
+            return disj([self.lower(a) for a in e.args])
+        if isinstance(e, X.Implies):
+            return disj([negate(self.lower(e.left)), self.lower(e.right)])
+        if isinstance(e, X.Ref):
+            return self._bool_ref(e)
+        if isinstance(e, X.Pattern):
+            if self.patterns is None:
+                return FALSE
+            return ("pat", self.patterns.index(e))
+        if isinstance(e, X.Cmp):
+            return self._cmp(e)
+        raise LowerError("E013", f"not a condition: {type(e).__name__}", getattr(e, "span", None))
+
+    def _bool_ref(self, r: Any) -> LCond:
+        name = r.name
+        sym = self.sym
+        if self._is_mode(name):
+            return self._mode(name, r.span)
+        c = sym.controls.get(name)
+        if c is not None and c.kind == "led":
+            return self._led(name, r.span)
+        slot = sym.slot_of(name)
+        if slot is not None:
+            info = sym.slots[slot]
+            if info.type == "bool":
+                return ("truth", slot)
+            raise LowerError("E013", f"'{name}' is {_article(info.type)}, not a condition",
+                             r.span, _compare_help(name, info.values))
+        raise self._undefined(name, r.span)
+
+    def _cmp(self, e: Any) -> LCond:
+        from macoplanner.ir_schema import expr as X
+
+        left, op, right = e.left, e.op, e.right
+        ls, rs = self._subject(left), self._subject(right)
+        if ls is None and rs is None:  # a mode compared with true/false
+            ls, rs = self._mode_subject(left), self._mode_subject(right)
+        if ls is None and rs is not None:
+            left, right, ls, op = right, left, rs, _FLIP[op]
+        if ls is None:
+            return self._fold(left, op, right, e.span)
+        term, vt = ls
+        return self._against(term, vt, op, right, e.span, subject=X.operand_text(left))
+
+    def _mode_subject(self, o: Any) -> tuple[Any, VType] | None:
+        from macoplanner.ir_schema import expr as X
+
+        if isinstance(o, X.Ref) and self._is_mode(o.name):
+            return self._mode(o.name, o.span), VType("cond")
+        return None
+
+    def _is_mode(self, name: str) -> bool:
+        return name in self.sym.modes or (self.modes is not None and name in self.modes.names)
+
+    def _mode(self, name: str, span: Any) -> LCond:
+        if self.modes is not None:
+            return self.modes.lower(name, span)
+        return self.sym.modes[name]
+
+    def _subject(self, o: Any) -> tuple[Any, VType] | None:
+        """(term, type) if the operand reads the state or the action; None for a literal."""
+        from macoplanner.ir_schema import expr as X
+
+        if isinstance(o, X.ParamRef):
+            if o.name == "$value":
+                if self.value is None:
+                    raise LowerError("E013", "$value is only defined in toggle and rotate "
+                                     "action rules", o.span)
+                aff = (1.0, 0.0) if self.value.kind == "number" else None
+                return ("arg", 1, aff), self.value
+            if o.name == "$seconds":
+                if not self.seconds:
+                    raise LowerError("E013", "$seconds is only defined in wait action rules",
+                                     o.span)
+                return ("arg", 2, (1.0, 0.0)), VType("number", unit="s")
+            raise LowerError("E010", f"unknown action argument '{o.name}'", o.span,
+                             "the action model knows $value and $seconds")
+        if not isinstance(o, X.Ref):
+            return None
+        sym = self.sym
+        c = sym.controls.get(o.name)
+        if c is not None and c.kind == "led":
+            return self._led(o.name, o.span), VType("led", ("OFF", "ON"))
+        slot = sym.slot_of(o.name)
+        if slot is not None:
+            info = sym.slots[slot]
+            aff = (1.0, 0.0) if info.type == "number" else None
+            return ("slot", slot, aff), VType(info.type, info.values, info.unit)
+        return None
+
+    def _against(self, term: Any, vt: VType, op: str, other: Any, span: Any,
+                 subject: str) -> LCond:
+        from macoplanner.ir_schema import expr as X
+
+        if vt.kind in ("led", "cond"):
+            want = self._truth_literal(other, vt, subject, span)
+            if op not in ("==", "!="):
+                raise LowerError("E013", f"'{op}' does not apply to {subject}", span)
+            return term if (want == (op == "==")) else negate(term)
+        if op in ORDERING and vt.kind != "number" and vt.kind != "any":
+            raise LowerError("E013", f"'{op}' applies to numbers only, and {subject} is "
+                             f"{_article(vt.kind)}", span)
+        if isinstance(other, X.Ref) and vt.kind == "enum" and other.name in vt.values:
+            return ("cmp", op, term, ("const", other.name))
+        os_ = self._subject(other)
+        if os_ is not None:
+            oterm, ovt = os_
+            if ovt.kind in ("led", "cond"):
+                raise LowerError("E013", f"cannot compare {subject} with "
+                                 f"{X.operand_text(other)}", span)
+            if vt.kind == "number" and ovt.kind == "number":
+                oterm = _convert_term(oterm, self.units, ovt.unit, vt.unit, span)
+            elif vt.kind != "any" and ovt.kind != "any" and vt.kind != ovt.kind:
+                raise LowerError("E013", f"cannot compare {subject} ({_article(vt.kind)}) "
+                                 f"with {X.operand_text(other)} ({_article(ovt.kind)})", span)
+            return ("cmp", op, term, oterm)
+        return ("cmp", op, term, ("const", self._literal(other, vt, subject, span)))
+
+    def _literal(self, o: Any, vt: VType, subject: str, span: Any) -> Any:
+        """A literal operand as a constant of the subject's type (units converted)."""
+        from macoplanner.ir_schema import expr as X
+
+        if vt.kind == "enum":
+            if isinstance(o, X.Ref) and o.name in vt.values:
+                return o.name
+            what = X.operand_text(o)
+            raise LowerError("E012", f"'{what}' is not a value of {subject}", span,
+                             _values_help(what, vt.values))
+        if vt.kind == "bool":
+            if isinstance(o, X.BoolLit):
+                return o.value
+            raise LowerError("E013", f"{subject} is a boolean; compare it with true or false",
+                             span)
+        if vt.kind == "number":
+            q = self._quantity(o)
+            if q is None:
+                raise LowerError("E013", f"{subject} is a number; '{X.operand_text(o)}' is "
+                                 "not", span)
+            value, unit = q
+            return self._to_unit(value, unit, vt.unit, span)
+        # "any": the action value of a wildcard action rule (a position or a plain number)
+        if isinstance(o, X.Ref):
+            return o.name
+        q = self._quantity(o)
+        if q is not None and q[1] is None:
+            return q[0]
+        raise LowerError("E013", f"cannot compare {subject} with '{X.operand_text(o)}' in an "
+                         "action rule on several controls", span)
+
+    def _quantity(self, o: Any) -> tuple[float, str | None] | None:
+        from macoplanner.ir_schema import expr as X
+
+        if isinstance(o, X.Quantity):
+            return (o.value, o.unit)
+        if isinstance(o, X.Ref) and o.name in self.sym.params:
+            return self.sym.params[o.name]
+        return None
+
+    def _to_unit(self, value: float, unit: str | None, to: str | None, span: Any) -> float:
+        try:
+            return self.units.convert(value, unit, to)
+        except ValueError as err:
+            raise LowerError("E014", str(err), span) from None
+
+    def _truth_literal(self, o: Any, vt: VType, subject: str, span: Any) -> bool:
+        from macoplanner.ir_schema import expr as X
+
+        if vt.kind == "led" and isinstance(o, X.Ref) and o.name in ("ON", "OFF"):
+            return o.name == "ON"
+        if vt.kind == "cond" and isinstance(o, X.BoolLit):
+            return o.value
+        want = "ON or OFF" if vt.kind == "led" else "true or false"
+        raise LowerError("E012", f"{subject} compares with {want}, not "
+                         f"'{X.operand_text(o)}'", span)
+
+    def _fold(self, left: Any, op: str, right: Any, span: Any) -> LCond:
+        """A comparison of two literals (`5 min == 300 s`): decided now."""
+        from macoplanner.ir_schema import expr as X
+
+        lq, rq = self._quantity(left), self._quantity(right)
+        if lq is not None and rq is not None:
+            r = self._to_unit(rq[0], rq[1], lq[1], span)
+            return TRUE if _OPS[op](lq[0], r) else FALSE
+        if isinstance(left, X.BoolLit) and isinstance(right, X.BoolLit) and op in ("==", "!="):
+            return TRUE if _OPS[op](left.value, right.value) else FALSE
+        for o in (left, right):
+            if isinstance(o, X.Ref) and o.name not in self.sym.values:
+                raise self._undefined(o.name, span)
+        raise LowerError("E013", f"comparison of two constants: {X.operand_text(left)} {op} "
+                         f"{X.operand_text(right)}", span)
+
+    def _undefined(self, name: str, span: Any) -> LowerError:
+        from macoplanner.grammar.diagnostics import did_you_mean
+
+        pool = [*self.sym.slot_index, *self.sym.controls, *self.sym.modes, *self.sym.params]
+        guess = did_you_mean(name, pool)
+        return LowerError("E010", f"unknown name '{name}'", span,
+                          f"did you mean '{guess}'?" if guess else None)
+
+    # -- effect values
+    def lower_value(self, o: Any, slot: int, delta: bool, span: Any) -> Term:
+        """The right-hand side of `set VAR op VALUE` as a term in VAR's type and unit
+        (`delta`: the value is added, so a unit's offset does not apply)."""
+        from macoplanner.ir_schema import expr as X
+
+        info = self.sym.slots[slot]
+        vt = VType(info.type, info.values, info.unit)
+        if delta and info.type != "number":
+            raise LowerError("E013", f"+= and -= apply to numbers only, and {info.name} is "
+                             f"{_article(info.type)}", span)
+        if info.type == "enum" and isinstance(o, X.Ref) and o.name in info.values:
+            return ("const", o.name)
+        s = self._subject(o)
+        if s is not None:
+            term, ovt = s
+            if ovt.kind in ("led", "cond"):
+                raise LowerError("E013", f"cannot set {info.name} to a condition", span)
+            if info.type == "number" and ovt.kind == "number":
+                return _convert_term(term, self.units, ovt.unit, info.unit, span, delta)
+            if ovt.kind == "enum" and info.type == "enum":
+                if not set(ovt.values) <= set(info.values):
+                    extra = sorted(set(ovt.values) - set(info.values))
+                    raise LowerError("E012", f"{', '.join(extra)} "
+                                     f"{'is' if len(extra) == 1 else 'are'} not "
+                                     f"{'a value' if len(extra) == 1 else 'values'} of "
+                                     f"{info.name}", span)
+                return term
+            if ovt.kind == info.type or ovt.kind == "any":
+                return term
+            raise LowerError("E013", f"cannot set {info.name} ({_article(info.type)}) to "
+                             f"{X.operand_text(o)} ({_article(ovt.kind)})", span)
+        if info.type == "number" and delta:
+            q = self._quantity(o)
+            if q is None:
+                raise LowerError("E013", f"{info.name} is a number; '{X.operand_text(o)}' is "
+                                 "not", span)
+            try:
+                return ("const", self.units.convert_delta(q[0], q[1], info.unit))
+            except ValueError as err:
+                raise LowerError("E014", str(err), span) from None
+        return ("const", self._literal(o, vt, info.name, span))
+
+
+def _convert_term(term: Term, units: UnitTable, from_unit: str | None, to_unit: str | None,
+                  span: Any, delta: bool = False) -> Term:
+    try:
+        scale, offset = units.affine(from_unit, to_unit)
+    except ValueError as err:
+        raise LowerError("E014", str(err), span) from None
+    if delta:
+        offset = 0.0
+    if term[0] == "const":
+        return ("const", scale * term[1] + offset)
+    a, b = term[2] or (1.0, 0.0)
+    return (term[0], term[1], (a * scale, b * scale + offset))
+
+
+def _article(kind: str) -> str:
+    return {"enum": "an enum", "bool": "a boolean", "number": "a number", "cond": "a condition",
+            "led": "an LED"}.get(kind, "a value")
+
+
+def _values_help(word: str, values: tuple[str, ...]) -> str:
+    from macoplanner.grammar.diagnostics import did_you_mean
+
+    guess = did_you_mean(word, values)
+    listing = ", ".join(values)
+    return f"did you mean '{guess}'? (values: {listing})" if guess else f"values: {listing}"
+
+
+def _compare_help(name: str, values: tuple[str, ...]) -> str | None:
+    return f"compare it with a value, e.g. {name} == {values[0]}" if values else None
+
+
+# ------------------------------------------------------------------ tree algebra
+
+
+def negate(c: LCond) -> LCond:
+    if c[0] == "const":
+        return FALSE if c[1] else TRUE
+    if c[0] == "not":
+        return c[1]
+    return ("not", c)
+
+
+def conj(cs: list[LCond]) -> LCond:
+    out: list[LCond] = []
+    for c in cs:
+        if c == FALSE:
+            return FALSE
+        if c == TRUE:
+            continue
+        out.extend(c[1] if c[0] == "and" else (c,))
+    if not out:
+        return TRUE
+    return out[0] if len(out) == 1 else ("and", tuple(out))
+
+
+def disj(cs: list[LCond]) -> LCond:
+    out: list[LCond] = []
+    for c in cs:
+        if c == TRUE:
+            return TRUE
+        if c == FALSE:
+            continue
+        out.extend(c[1] if c[0] == "or" else (c,))
+    if not out:
+        return FALSE
+    return out[0] if len(out) == 1 else ("or", tuple(out))
+
+
+def deps(c: LCond | Term) -> frozenset[int]:
+    """The slots a lowered condition or term reads."""
+    out: set[int] = set()
+    stack: list[Any] = [c]
+    while stack:
+        n = stack.pop()
+        tag = n[0]
+        if tag in ("slot", "truth"):
+            out.add(n[1])
+        elif tag == "cmp":
+            stack.extend((n[2], n[3]))
+        elif tag == "not":
+            stack.append(n[1])
+        elif tag in ("and", "or"):
+            stack.extend(n[1])
+    return frozenset(out)
+
+
+def pattern_refs(c: LCond) -> frozenset[int]:
+    """The pattern indices a lowered condition tests."""
+    out: set[int] = set()
+    stack: list[Any] = [c]
+    while stack:
+        n = stack.pop()
+        if n[0] == "pat":
+            out.add(n[1])
+        elif n[0] == "not":
+            stack.append(n[1])
+        elif n[0] in ("and", "or"):
+            stack.extend(n[1])
+    return frozenset(out)
+
+
+# ------------------------------------------------------------------ evaluator 1: Python
+
+
+def _const_src(v: Any) -> str:
+    if isinstance(v, float):
+        if math.isinf(v):
+            return "float('inf')" if v > 0 else "-float('inf')"
+        return repr(v)
+    return repr(v)
+
+
+def term_source(t: Term) -> str:
+    tag = t[0]
+    if tag == "const":
+        return _const_src(t[1])
+    base = f"s[{t[1]}]" if tag == "slot" else f"A[{t[1]}]"
+    aff = t[2]
+    if aff is None or aff == (1.0, 0.0):
+        return base
+    scale, offset = aff
+    if offset == 0.0:
+        return f"({base} * {_const_src(scale)})"
+    return f"({base} * {_const_src(scale)} + {_const_src(offset)})"
+
+
+def python_source(c: LCond) -> str:
+    """A Python expression over `s` (state list) and `A` (action context) that is True or
+    False exactly where `eval3` is, on states without unknown values."""
+    tag = c[0]
+    if tag == "const":
+        return "True" if c[1] else "False"
+    if tag == "truth":
+        return f"(s[{c[1]}] is True)"
+    if tag == "pat":
+        return f"((A[0] & {1 << c[1]}) != 0)"
+    if tag == "cmp":
+        return f"({term_source(c[2])} {c[1]} {term_source(c[3])})"
+    if tag == "not":
+        return f"(not {python_source(c[1])})"
+    joiner = " and " if tag == "and" else " or "
+    return "(" + joiner.join(python_source(x) for x in c[1]) + ")"
+
+
+def compile_function(c: LCond) -> Callable[[list[Any], tuple[Any, ...]], bool]:
+    """One lowered condition as a Python function (for conditions met at check time)."""
+    code = f"lambda s, A: {python_source(c)}"
+    return eval(compile(code, "<condition>", "eval"), {"__builtins__": {"float": float}})
+
+
+# ------------------------------------------------------------------ evaluator 2: Kleene
+
+
+def term3(t: Term, s: list[Any], A: tuple[Any, ...]) -> Any:
+    tag = t[0]
+    if tag == "const":
+        return t[1]
+    v = s[t[1]] if tag == "slot" else A[t[1]]
+    if v is UNKNOWN:
+        return UNKNOWN
+    aff = t[2]
+    if aff is None:
+        return v
+    return aff[0] * v + aff[1]
+
+
+def eval3(c: LCond, s: list[Any], A: tuple[Any, ...] = NO_ACTION) -> bool | None:
+    """Kleene's strong three-valued logic: None = depends on an unknown value."""
+    tag = c[0]
+    if tag == "const":
+        return c[1]
+    if tag == "truth":
+        v = s[c[1]]
+        return None if v is UNKNOWN else v is True
+    if tag == "pat":
+        return (A[0] >> c[1]) & 1 == 1
+    if tag == "cmp":
+        left, right = term3(c[2], s, A), term3(c[3], s, A)
+        if left is UNKNOWN or right is UNKNOWN:
+            return None
+        return _OPS[c[1]](left, right)
+    if tag == "not":
+        v = eval3(c[1], s, A)
+        return None if v is None else not v
+    if tag == "and":
+        result: bool | None = True
+        for x in c[1]:
+            v = eval3(x, s, A)
+            if v is False:
+                return False
+            if v is None:
+                result = None
+        return result
+    result = False
+    for x in c[1]:
+        v = eval3(x, s, A)
+        if v is True:
+            return True
+        if v is None:
+            result = None
+    return result

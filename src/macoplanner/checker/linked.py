@@ -1,0 +1,334 @@
+"""The runtime form of a compiled device: generated functions bound, per-action plans cached.
+
+`LinkedDevice.view(three_valued)` gives the evaluators the rollout uses: the generated Python
+functions when every value is known, the Kleene evaluator of `conditions` when Abs() left
+some value unknown. Everything that depends only on the action (which action rules,
+safety clauses and FSM triggers it matches, its built-in setting effect, its action atoms) is
+computed once per distinct action and cached in a `StepPlan`.
+"""
+
+from __future__ import annotations
+
+import itertools
+import marshal
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from macoplanner.checker import conditions as C
+from macoplanner.checker.compiled import (
+    ActionRuleC,
+    AutoC,
+    CompiledDevice,
+    EffC,
+    LimitC,
+    ReqC,
+    RuleC,
+    SafetyC,
+    TransC,
+)
+from macoplanner.checker.patterns import Action, match_bits
+from macoplanner.checker.values import UNKNOWN
+
+CondFn = Callable[[list[Any], tuple[Any, ...]], Any]
+Guarded = tuple[CondFn | None, TransC]
+
+
+@dataclass(slots=True)
+class StepPlan:
+    """What one distinct action does and triggers, independent of the state."""
+
+    action: Action
+    text: str
+    A: tuple[Any, ...]
+    requires: tuple[tuple[CondFn, ReqC, ActionRuleC], ...]
+    safety: tuple[tuple[CondFn, SafetyC], ...]
+    builtin: tuple[int, Any] | None
+    effects: tuple[tuple[int, str, CondFn, CondFn | None, EffC], ...]
+    fsm: tuple[dict[tuple[int, int], list[Guarded]], ...]
+    verify: CondFn | None
+    verify_cond: C.LCond | None
+
+
+class RuleRuntime:
+    """One rule's DFA as integers: the compiled table, or (for rules with many atoms) a table
+    filled lazily from the LTLf engine's DFA."""
+
+    def __init__(self, rule: RuleC) -> None:
+        self.rule = rule
+        self.table = rule.table
+        self.accepting = set(rule.accepting)
+        self.dead = set(rule.dead)
+        self._dfa: Any = None
+        self._ids: dict[Any, int] = {}
+        self._order: list[Any] = []
+        self._rows: list[dict[int, int]] = []
+        if self.table is None:
+            self._start_lazy()
+
+    def _start_lazy(self) -> None:
+        from macoplanner.compiler import ltlf
+
+        self._dfa = ltlf.compile_dfa(ltlf.parse_formula(self.rule.formula))
+        self._atoms = sorted(self._dfa.atoms)
+        self._intern(self._dfa.initial)
+
+    def _intern(self, q: Any) -> int:
+        i = self._ids.get(q)
+        if i is None:
+            i = self._ids[q] = len(self._order)
+            self._order.append(q)
+            self._rows.append({})
+            if q in self._dfa.accepting:
+                self.accepting.add(i)
+            if self._dfa.is_dead(q):
+                self.dead.add(i)
+        return i
+
+    def step(self, q: int, local: int) -> int:
+        if self.table is not None:
+            return self.table[q][local]
+        row = self._rows[q]
+        nq = row.get(local)
+        if nq is None:
+            letter = frozenset(a for b, a in enumerate(self._atoms) if (local >> b) & 1)
+            nq = row[local] = self._intern(self._dfa.step(self._order[q], letter))
+        return nq
+
+
+class Product:
+    """All rules of a device run in lock step: product states are interned to integers and
+    the transition on a (global) letter is cached, so a step costs one dict lookup."""
+
+    def __init__(self, rules: list[RuleRuntime]) -> None:
+        self.rules = rules
+        self.extract = [[(1 << g, 1 << b) for b, g in enumerate(r.rule.atoms)] for r in rules]
+        init = tuple(r.rule.initial for r in rules)
+        self.tuples: list[tuple[int, ...]] = []
+        self.dead: list[int] = []
+        self.accept: list[int] = []
+        self.next: list[dict[int, int]] = []
+        self._index: dict[tuple[int, ...], int] = {}
+        self._intern(init)
+
+    def _intern(self, t: tuple[int, ...]) -> int:
+        i = self._index.get(t)
+        if i is None:
+            i = self._index[t] = len(self.tuples)
+            self.tuples.append(t)
+            dead = acc = 0
+            for k, (r, q) in enumerate(zip(self.rules, t, strict=True)):
+                if q in r.dead:
+                    dead |= 1 << k
+                if q in r.accepting:
+                    acc |= 1 << k
+            self.dead.append(dead)
+            self.accept.append(acc)
+            self.next.append({})
+        return i
+
+    def local(self, k: int, letter: int) -> int:
+        out = 0
+        for g, b in self.extract[k]:
+            if letter & g:
+                out |= b
+        return out
+
+    def step(self, pid: int, letter: int) -> int:
+        nxt = self.next[pid].get(letter)
+        if nxt is None:
+            t = self.tuples[pid]
+            nt = tuple(r.step(q, self.local(k, letter))
+                       for k, (r, q) in enumerate(zip(self.rules, t, strict=True)))
+            nxt = self.next[pid][letter] = self._intern(nt)
+        return nxt
+
+
+class View:
+    """The evaluators of one logic (two-valued fast, or three-valued) and their plan cache."""
+
+    def __init__(self, linked: LinkedDevice, three_valued: bool) -> None:
+        self.linked = linked
+        self.three_valued = three_valued
+        cd = linked.cd
+        if three_valued:
+            self.cond: list[CondFn] = [_kleene(c) for c in cd.conds]
+            self.value: list[CondFn] = [_kleene_term(t) for t in cd.values]
+            self.label: Callable[..., Any] = linked.label3
+            self.modes = [_mode3(f, cd) for f in cd.fsms]
+        else:
+            ns = linked.namespace
+            self.cond = [ns[f"c{i}"] for i in range(len(cd.conds))]
+            self.value = [ns[f"v{i}"] for i in range(len(cd.values))]
+            self.label = ns["label"]
+            self.modes = [ns[f"mode{j}"] for j in range(len(cd.fsms))]
+        self.autos: tuple[tuple[CondFn, tuple[Any, ...], AutoC], ...] = tuple(
+            (self.cond[a.when], self._effects(a.effects), a) for a in cd.autos)
+        self.fsm_auto: tuple[dict[tuple[int, int], list[Guarded]], ...] = tuple(
+            self._table(f.transitions, None) for f in cd.fsms)
+        self.limits: dict[int, list[LimitC]] = {}
+        for lim in cd.limits:
+            self.limits.setdefault(lim.slot, []).append(lim)
+        self.plans: dict[Action, StepPlan] = {}
+
+    def _effects(self, effects: tuple[EffC, ...]) -> tuple[Any, ...]:
+        return tuple((e.slot, e.op, self.value[e.vfn],
+                      self.cond[e.when] if e.when is not None else None, e) for e in effects)
+
+    def _table(self, transitions: tuple[TransC, ...],
+               bits: int | None) -> dict[tuple[int, int], list[Guarded]]:
+        """FSM transitions triggered by an action with pattern `bits` (None: the autos)."""
+        out: dict[tuple[int, int], list[Guarded]] = {}
+        for t in transitions:
+            if bits is None:
+                if t.trigger is not None:
+                    continue
+            elif t.trigger is None or not (bits >> t.trigger) & 1:
+                continue
+            guard = self.cond[t.guard] if t.guard is not None else None
+            for src in t.sources:
+                out.setdefault((src, t.target), []).append((guard, t))
+        return out
+
+    def plan(self, a: Action) -> StepPlan:
+        p = self.plans.get(a)
+        if p is None:
+            p = self.plans[a] = self._build(a)
+        return p
+
+    def _build(self, a: Action) -> StepPlan:
+        cd = self.linked.cd
+        sym = cd.symbols
+        bits = match_bits(cd.patterns, a, sym, cd.units)
+        rules = [r for r in cd.actions if (bits >> r.pattern) & 1]
+        requires = tuple((self.cond[q.cond], q, r) for r in rules for q in r.requires)
+        safety = tuple((self.cond[k.trigger], k) for k in cd.safety if bits & k.forbid)
+        builtin = None
+        if a.primitive in ("toggle", "rotate") and a.target in sym.controls:
+            slot = sym.controls[a.target].slot
+            if slot is not None:
+                builtin = (slot, a.value)
+        effects = tuple(x for r in rules for x in self._effects(r.effects))
+        fsm = tuple(self._table(f.transitions, bits) for f in cd.fsms)
+        verify = vcond = None
+        if a.primitive == "verify":
+            vcond = self.linked.verify_conds[a.condition or ""]
+            verify = _kleene(vcond) if self.three_valued else self.linked.fast_condition(vcond)
+        return StepPlan(a, a.text(sym), (bits, a.value, a.seconds), requires, safety, builtin,
+                        effects, fsm, verify, vcond)
+
+
+class LinkedDevice:
+    """A compiled device with its generated code loaded; one per process and device."""
+
+    def __init__(self, cd: CompiledDevice) -> None:
+        self.cd = cd
+        self.namespace: dict[str, Any] = {"__builtins__": {"float": float}}
+        exec(marshal.loads(cd.code), self.namespace)  # generated by compiled.generate
+        self.verify_conds: dict[str, C.LCond] = {}
+        self._fast_conds: dict[C.LCond, CondFn] = {}
+        self._views: dict[bool, View] = {}
+        self._product: Product | None = None
+        self._rules: list[RuleRuntime] | None = None
+        self.state_atoms = [(k, cd.conds[a.cond]) for k, a in enumerate(cd.atoms)
+                            if a.kind == "state"]
+        self.action_atoms = [(k, a.cond) for k, a in enumerate(cd.atoms) if a.kind == "action"]
+
+    def view(self, three_valued: bool) -> View:
+        v = self._views.get(three_valued)
+        if v is None:
+            v = self._views[three_valued] = View(self, three_valued)
+        return v
+
+    @property
+    def rules(self) -> list[RuleRuntime]:
+        if self._rules is None:
+            self._rules = [RuleRuntime(r) for r in self.cd.rules]
+        return self._rules
+
+    @property
+    def product(self) -> Product:
+        if self._product is None:
+            self._product = Product(self.rules)
+        return self._product
+
+    def fast_condition(self, c: C.LCond) -> CondFn:
+        fn = self._fast_conds.get(c)
+        if fn is None:
+            fn = self._fast_conds[c] = C.compile_function(c)
+        return fn
+
+    def label3(self, s: list[Any], A: tuple[Any, ...]) -> tuple[int, int]:
+        """The letter of a position in three-valued logic: (true atoms, unknown atoms)."""
+        bits = unknown = 0
+        for k, c in self.state_atoms:
+            v = C.eval3(c, s, A)
+            if v is None:
+                unknown |= 1 << k
+            elif v:
+                bits |= 1 << k
+        for k, p in self.action_atoms:
+            if (A[0] >> p) & 1:
+                bits |= 1 << k
+        return bits, unknown
+
+
+def _kleene(c: C.LCond) -> CondFn:
+    if c[0] == "const":
+        v = c[1]
+        return lambda s, A: v
+    return lambda s, A: C.eval3(c, s, A)
+
+
+def _kleene_term(t: C.Term) -> CondFn:
+    return lambda s, A: C.term3(t, s, A)
+
+
+MAX_COMPLETIONS = 256
+
+
+def _mode3(f: Any, cd: CompiledDevice) -> Callable[[list[Any], tuple[Any, ...]], Any]:
+    """The mode of a state in three-valued logic: an index, -1 (no mode), -2 (several), or —
+    when unknown values leave it open — the frozenset of the modes it may be in. Unknown enum
+    and boolean variables are completed in every way (up to `MAX_COMPLETIONS`); otherwise every
+    mode not ruled out, and "no mode", are possible (an over-approximation: fail-closed)."""
+    conds = [cd.conds[i] for i in f.mode_conds]
+    slots = cd.symbols.slots
+
+    def exact(s: list[Any], A: tuple[Any, ...]) -> int | None:
+        values = [C.eval3(c, s, A) for c in conds]
+        true = [k for k, v in enumerate(values) if v is True]
+        if len(true) > 1:
+            return -2
+        if true:
+            return true[0]
+        return None if any(v is None for v in values) else -1
+
+    def mode(s: list[Any], A: tuple[Any, ...]) -> Any:
+        m = exact(s, A)
+        if m is not None:
+            return m
+        unknown = sorted(i for i in f.deps if s[i] is UNKNOWN)
+        domains: list[tuple[Any, ...]] = []
+        size = 1
+        for i in unknown:
+            info = slots[i]
+            dom: tuple[Any, ...] = (info.values if info.type == "enum"
+                                    else (False, True) if info.type == "bool" else ())
+            size *= len(dom)
+            domains.append(dom)
+        if not domains or any(not d for d in domains) or size > MAX_COMPLETIONS:
+            cands = {k for k, c in enumerate(conds) if C.eval3(c, s, A) is not False}
+            return frozenset(cands | {-1})
+        out: set[Any] = set()
+        for combo in itertools.product(*domains):
+            t = s.copy()
+            for i, v in zip(unknown, combo, strict=True):
+                t[i] = v
+            out.add(exact(t, A))
+        return frozenset(out) if len(out) > 1 else next(iter(out))
+
+    return mode
+
+
+__all__ = ["UNKNOWN", "LinkedDevice", "StepPlan", "View"]

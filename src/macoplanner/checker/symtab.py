@@ -1,0 +1,81 @@
+"""The resolved vocabulary of one device as plain data: slots, controls, modes, parameters.
+
+Built once from the IR (through `compiler.symbols`, the one place that says what a name
+means) and stored in the compiled model, so the check path can resolve the names of a plan,
+a state document or a `verify` condition without the IR, pydantic models or pint.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+Source = tuple[str, tuple[int, int], str | None]  # manual file, (first, last) line, quote
+
+
+@dataclass(frozen=True)
+class SlotInfo:
+    """One state variable of the symbolic state (declared, or a control's implicit state)."""
+
+    name: str
+    type: str  # "enum" | "bool" | "number"
+    values: tuple[str, ...] = ()
+    unit: str | None = None
+    range: tuple[float, float] | None = None
+    source: Source | None = None
+    implicit: bool = False
+
+
+@dataclass(frozen=True)
+class ControlInfo:
+    name: str
+    kind: str
+    slot: int | None = None  # the slot holding its setting (bound, implicit or shown variable)
+    positions: tuple[str, ...] = ()
+    unit: str | None = None
+    range: tuple[float, float] | None = None
+    readonly: bool = False
+    lit: Any = None  # LED: the lowered `lit` condition
+    lit_text: str | None = None
+    shows: bool = False  # a display: the slot is the shown variable (read-only)
+    actions: frozenset[str] = frozenset()  # primitives that apply to it (besides move_to)
+    rot_unit: str | None = None  # unit of a rotation without a setting (twisting an e-stop)
+
+    def value_unit(self, slots: tuple[SlotInfo, ...]) -> str | None:
+        """The unit a rotate value is normalized to: the setting's, else the rotation's."""
+        return slots[self.slot].unit if self.slot is not None else self.rot_unit
+
+
+@dataclass
+class Symbols:
+    slots: tuple[SlotInfo, ...]
+    controls: dict[str, ControlInfo]
+    modes: dict[str, Any] = field(default_factory=dict)  # name → lowered predicate
+    mode_texts: dict[str, str] = field(default_factory=dict)
+    params: dict[str, tuple[float, str | None]] = field(default_factory=dict)  # nominal
+    param_targets: dict[str, int] = field(default_factory=dict)  # parameter → slot it is for
+    values: frozenset[str] = frozenset()
+    names: dict[str, str] = field(default_factory=dict)  # every declared name → its kind
+
+    def __post_init__(self) -> None:
+        self.slot_index = {s.name: i for i, s in enumerate(self.slots)}
+
+    def __getstate__(self) -> dict[str, Any]:
+        d = dict(self.__dict__)
+        d.pop("slot_index", None)
+        return d
+
+    def __setstate__(self, d: dict[str, Any]) -> None:
+        self.__dict__.update(d)
+        self.slot_index = {s.name: i for i, s in enumerate(self.slots)}
+
+    def slot_of(self, name: str) -> int | None:
+        """The slot a state variable or a control with a setting reads."""
+        i = self.slot_index.get(name)
+        if i is not None:
+            return i
+        c = self.controls.get(name)
+        return c.slot if c is not None else None
+
+    def state_names(self) -> list[str]:
+        return [s.name for s in self.slots]

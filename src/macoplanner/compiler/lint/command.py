@@ -1,0 +1,121 @@
+"""The `lint` verb: load, check, render, and turn findings into the exit code (DESIGN.md §5).
+
+Exit 0: no finding at or above `--fail-level`; 1: findings; 2: the specs cannot be used
+(unreadable or unparsable files, no files, usage errors) or `--explain` of an unknown code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import sys
+from collections.abc import Sequence
+from typing import Any
+
+from macoplanner.grammar.diagnostics import (
+    SEVERITY_RANK,
+    Diagnostic,
+    did_you_mean,
+    render_human,
+    render_sarif,
+    sort_key,
+)
+
+EXIT_OK, EXIT_FINDINGS, EXIT_INPUT = 0, 1, 2
+USAGE = ("usage: macoplanner lint [--format {human,json,sarif}] [--fail-level {error,warning}] "
+         "[--summary] [--no-semantic] PATH...\n       macoplanner lint --explain CODE")
+SEMANTIC_MODULE = "macoplanner.compiler.lint.semantic"
+
+
+def run_lint(args: argparse.Namespace) -> int:
+    explain = getattr(args, "explain", None)
+    if explain:
+        return explain_code(explain)
+    paths: Sequence[str] = getattr(args, "paths", None) or []
+    if not paths:
+        print(USAGE, file=sys.stderr)
+        print("error: lint needs at least one spec file or folder", file=sys.stderr)
+        return EXIT_INPUT
+    fmt = getattr(args, "format", "human") or "human"
+    from macoplanner.grammar.loader import load_spec, spec_files
+
+    files, _ = spec_files(paths)
+    result = load_spec(paths)
+    if not files and result.ok:
+        print(f"error: no .maco files in {', '.join(paths)}", file=sys.stderr)
+        return EXIT_INPUT
+    if not result.ok:
+        diags = sorted(set(result.diagnostics), key=sort_key)
+        _emit(fmt, diags, result.sources(), len(result.files), None)
+        return EXIT_INPUT
+
+    from macoplanner.compiler.lint.checks import static_checks
+    from macoplanner.compiler.lint.inventory import inventory
+
+    report = static_checks(result)
+    diags = report.diagnostics
+    if not getattr(args, "no_semantic", False) and not _has_errors(diags):
+        diags = sorted(set(diags) | set(_semantic(result)), key=sort_key)
+    rows = None
+    if getattr(args, "summary", False):
+        rows = [inventory(d, report.coverage[d.name]) for d in result.spec.devices]
+    _emit(fmt, diags, result.sources(), len(result.files), rows)
+    threshold = SEVERITY_RANK[getattr(args, "fail_level", "error") or "error"]
+    failing = any(SEVERITY_RANK[d.severity] >= threshold for d in diags)
+    return EXIT_FINDINGS if failing else EXIT_OK
+
+
+def _has_errors(diags: Sequence[Diagnostic]) -> bool:
+    return any(d.severity == "error" for d in diags)
+
+
+def _semantic(result: Any) -> list[Diagnostic]:
+    """The semantic layer, if installed (another module; see `lint/__init__.py`)."""
+    if importlib.util.find_spec(SEMANTIC_MODULE) is None:
+        return []
+    module = importlib.import_module(SEMANTIC_MODULE)
+    return list(module.semantic_checks(result))
+
+
+def explain_code(code: str) -> int:
+    from macoplanner.grammar.codes import CODES, explain
+
+    text = explain(code.strip())
+    if text is None:
+        guess = did_you_mean(code.strip().upper(), CODES)
+        print(f"error: unknown diagnostic code '{code}'"
+              + (f" (did you mean {guess}?)" if guess else ""), file=sys.stderr)
+        return EXIT_INPUT
+    print(text)
+    return EXIT_OK
+
+
+def summary_line(diags: Sequence[Diagnostic], files: int) -> str:
+    errors = sum(d.severity == "error" for d in diags)
+    warnings = sum(d.severity == "warning" for d in diags)
+    return (f"{errors} error{'' if errors == 1 else 's'}, "
+            f"{warnings} warning{'' if warnings == 1 else 's'} "
+            f"in {files} file{'' if files == 1 else 's'}")
+
+
+def _emit(fmt: str, diags: list[Diagnostic], sources: dict[str, str], files: int,
+          rows: list[dict[str, Any]] | None) -> None:
+    if fmt == "json":
+        records = [d.to_json() for d in diags]
+        doc: Any = records if rows is None else {"diagnostics": records, "summary": rows}
+        print(json.dumps(doc, indent=2))
+    elif fmt == "sarif":
+        sarif = json.loads(render_sarif(diags))
+        if rows is not None:
+            sarif["runs"][0]["properties"] = {"inventory": rows}
+        print(json.dumps(sarif, indent=2))
+    else:
+        if diags:
+            print(render_human(diags, sources))
+        print(summary_line(diags, files))
+        if rows is not None:
+            from macoplanner.compiler.lint.inventory import render_table
+
+            print()
+            print(render_table(rows))

@@ -1,0 +1,258 @@
+"""Declarations: state variables, controls and parameters, with their domains.
+
+A domain that is empty or inverted (E015), a default outside it (E016), a unit pint does not
+know or of the wrong dimension (E014), a control whose declaration or binding does not fit its
+kind (E019, E018): each of these would make every later check and the rollout guess.
+"""
+
+from __future__ import annotations
+
+from macoplanner.compiler.lint.context import Lint
+from macoplanner.compiler.lint.types import Types, VType, _a, _list
+from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import model as M
+from macoplanner.ir_schema import units as U
+from macoplanner.ir_schema.span import Span
+
+RANGE_KINDS = frozenset({"knob", "display", "sensor"})
+# Geometry attributes and the dimension their unit must have (a reference unit of it).
+_GEOMETRY_UNITS = (("stroke", "mm"), ("travel", "mm"), ("force", "N"))
+
+
+def check_declarations(lint: Lint, types: Types) -> None:
+    for s in lint.device.states:
+        _state(lint, types, s)
+    for c in lint.device.controls:
+        _control(lint, types, c)
+    for p in lint.device.parameters:
+        _parameter(lint, types, p)
+
+
+def _interval(lint: Lint, span: Span | None, rng: tuple[float, float] | None,
+              what: str) -> bool:
+    if rng is None or rng[0] <= rng[1]:
+        return True
+    where = lint.sources[span.file].find_regex(span, r"\[[^\]\n]*\]") if span and \
+        span.file in lint.sources else None
+    lint.report("E015", where or span, f"the range of {what} is inverted: "
+                f"[{X.fmt_number(rng[0])}, {X.fmt_number(rng[1])}]",
+                "write the lower bound first")
+    return False
+
+
+def _unit_decl(lint: Lint, span: Span | None, unit: str | None, after: str,
+               dimension_of: str | None = None, what: str = "") -> bool:
+    """A declared unit: known to pint, and of the dimension of `dimension_of` if given."""
+    if unit is None:
+        return True
+    where = lint.name_at(span, unit, after=after) if unit != "%" else span
+    if not U.is_unit(unit):
+        lint.report("E014", where, f"unknown unit '{unit}'",
+                    "units are pint units: s, min, h, mm, deg, degC, Hz, rpm, N, V, mW, %")
+        return False
+    if dimension_of is not None and not U.same_dimension(unit, dimension_of):
+        lint.report("E014", where, f"{what} is in {unit} ({U.dimension(unit)}), expected a unit "
+                    f"like {dimension_of} ({U.dimension(dimension_of)})")
+        return False
+    return True
+
+
+def _duplicates(lint: Lint, span: Span | None, values: tuple[str, ...], after: str,
+                what: str) -> None:
+    seen: set[str] = set()
+    for v in values:
+        if v in seen:
+            lint.report("E011", lint.name_at(span, v, after=after, nth=2),
+                        f"'{v}' is listed twice in {what}")
+        seen.add(v)
+
+
+# ------------------------------------------------------------------ states
+
+
+def _state(lint: Lint, types: Types, s: M.StateVar) -> None:
+    _duplicates(lint, s.span, s.values, "{", f"the values of {s.name}")
+    unit_ok = _unit_decl(lint, s.span, s.unit, ":")
+    range_ok = _interval(lint, s.span, s.range, s.name)
+    d = s.default
+    if d is None:
+        return
+    t = VType(s.type, s.values, s.unit if unit_ok else None,
+              s.range if range_ok else None, s.name)
+    if s.type == "enum" and isinstance(d, X.Ref) and d.name not in s.values:
+        lint.report("E016", d.span, f"the default '{d.name}' is not a value of {s.name}",
+                    lint.suggest(d.name, s.values) or f"the values are {_list(s.values)}")
+        return
+    if s.type == "number" and isinstance(d, X.Quantity) and not unit_ok:
+        return
+    types.fits(t, d, value_code="E016", check_range=True)
+
+
+# ------------------------------------------------------------------ controls
+
+
+def _control(lint: Lint, types: Types, c: M.Control) -> None:
+    kind_ok = c.kind in M.CONTROL_KINDS
+    if not kind_ok:
+        lint.report("E010", lint.name_at(c.span, c.kind, after=":"),
+                    f"unknown control kind '{c.kind}'",
+                    lint.suggest(c.kind, M.CONTROL_KINDS)
+                    or f"the kinds are {_list(M.CONTROL_KINDS)}")
+    _duplicates(lint, c.span, c.positions, "{", f"the positions of {c.name}")
+    _unit_decl(lint, c.span, c.unit, "]")
+    _interval(lint, c.span, c.range, c.name)
+    if kind_ok:
+        _control_shape(lint, c)
+    state = lint.device.state(c.bind) if c.bind else None
+    if c.bind:
+        _binding(lint, c, state)
+    if c.shows:
+        where = lint.name_at(c.span, c.shows, after="shows")
+        if lint.device.state(c.shows) is None:
+            lint.report("E010", where, f"undefined state variable '{c.shows}'",
+                        lint.suggest(c.shows, lint.symbols.names("state")))
+    if c.default is not None:
+        values = state.values if state is not None and state.type == "enum" else c.positions
+        if c.default not in values:
+            lint.report("E016", lint.name_at(c.span, c.default, after="default"),
+                        f"the default '{c.default}' is not a position of {c.name}",
+                        lint.suggest(c.default, values) or (f"the positions are {_list(values)}"
+                                                            if values else None))
+    types.condition(c.lit)
+    _geometry(lint, c)
+
+
+def _control_shape(lint: Lint, c: M.Control) -> None:
+    """What a control of each kind must and must not declare (E019)."""
+    where = lint.item_name(c)
+    positional = c.kind in M.POSITIONAL_KINDS
+    if positional and not c.positions and not c.bind:
+        lint.report("E019", where, f"{c.name} is {_a(c.kind)} but declares no positions",
+                    f"write `control {c.name}: {c.kind} {{A, B}}` or bind it to an enum "
+                    "variable")
+    if c.positions and not positional:
+        lint.report("E019", where, f"{c.name} is {_a(c.kind)}; only switches, selectors and "
+                    "key switches have positions")
+    if c.kind == "knob" and c.range is None and not c.bind:
+        lint.report("E019", where, f"the knob {c.name} declares no range",
+                    f"write `control {c.name}: knob [0, 60] Hz` or bind it to a number "
+                    "variable")
+    if c.range is not None and c.kind not in RANGE_KINDS:
+        lint.report("E019", where, f"{c.name} is {_a(c.kind)}; only knobs, displays and "
+                    "sensors have a numeric range")
+    if c.kind == "led" and c.lit is None:
+        lint.report("E019", where, f"the LED {c.name} does not say when it is lit",
+                    "add `lit when CONDITION` to its body")
+    if c.lit is not None and c.kind != "led":
+        lint.report("E019", c.lit.span or where, f"{c.name} is {_a(c.kind)}; only LEDs have "
+                    "`lit when`")
+    if c.kind == "display" and c.shows is None:
+        lint.report("E019", where, f"the display {c.name} does not say what it shows",
+                    "add `shows VARIABLE` to its body")
+    if c.shows is not None and c.kind not in ("display", "sensor"):
+        lint.report("E019", lint.name_at(c.span, "shows"), f"{c.name} is {_a(c.kind)}; only "
+                    "displays and sensors have `shows`")
+    size = c.geometry.size
+    if size is not None and (size[0] <= 0 or size[1] <= 0):
+        lint.report("E019", lint.name_at(c.span, "size"), f"the size of {c.name} must be "
+                    "positive")
+
+
+def _binding(lint: Lint, c: M.Control, state: M.StateVar | None) -> None:
+    """`bind VAR`: the control's setting is VAR, so their domains must agree (E018)."""
+    assert c.bind is not None
+    where = lint.name_at(c.span, c.bind, after="bind")
+    if state is None:
+        s = lint.symbols.get(c.bind)
+        lint.report("E010", where, f"undefined state variable '{c.bind}'",
+                    lint.suggest(c.bind, lint.symbols.names("state"))
+                    or (f"'{c.bind}' is a {s.kind}; bind names a state variable" if s else None))
+        return
+    if c.kind in ("button", "estop", "led", "display", "sensor"):
+        lint.report("E018", where, f"{c.name} is {_a(c.kind)} and has no setting to bind",
+                    "displays and sensors use `shows VAR`; LEDs use `lit when C`"
+                    if c.kind in ("led", "display", "sensor") else
+                    "a button's effect is written as an action rule: action press(...) { set ... }")
+        return
+    if c.kind in M.POSITIONAL_KINDS or c.positions:
+        if state.type != "enum":
+            lint.report("E018", where, f"{c.name} has positions but {c.bind} is "
+                        f"{_a(state.type)} variable", "bind a positional control to an enum "
+                        "variable")
+        elif c.positions and set(c.positions) != set(state.values):
+            missing = [v for v in state.values if v not in c.positions]
+            extra = [p for p in c.positions if p not in state.values]
+            parts = []
+            if extra:
+                parts.append(f"positions not in {c.bind}: {_list(extra)}")
+            if missing:
+                parts.append(f"values of {c.bind} with no position: {_list(missing)}")
+            lint.report("E018", where, f"the positions of {c.name} differ from the values of "
+                        f"{c.bind}", "; ".join(parts))
+        return
+    if c.kind == "knob":
+        if state.type != "number":
+            lint.report("E018", where, f"the knob {c.name} is bound to {c.bind}, "
+                        f"{_a(state.type)} variable", "bind a knob to a number variable")
+        elif c.unit is not None and U.is_unit(c.unit) and U.is_unit(state.unit) and \
+                not U.same_dimension(c.unit, state.unit):
+            lint.report("E014", where, f"{c.name} is in {c.unit} but {c.bind} is in "
+                        f"{state.unit or 'no unit'}",
+                        f"the dimensions differ: {U.dimension(c.unit)} vs "
+                        f"{U.dimension(state.unit)}")
+
+
+def _geometry(lint: Lint, c: M.Control) -> None:
+    g = c.geometry
+    _unit_decl(lint, c.span, g.at_unit, "at", "mm", f"the position of {c.name}")
+    _unit_decl(lint, c.span, g.size_unit, "size", "mm", f"the size of {c.name}")
+    _unit_decl(lint, c.span, g.rotation_unit, "rotation", "deg", f"the rotation of {c.name}")
+    if g.rotation is not None and g.rotation[0] > g.rotation[1]:
+        lint.report("E015", lint.name_at(c.span, "rotation"), f"the rotation range of {c.name} "
+                    "is inverted", "write the lower bound first")
+    for attr, ref in _GEOMETRY_UNITS:
+        q: X.Quantity | None = getattr(g, attr)
+        if q is None:
+            continue
+        if q.unit is None:
+            continue
+        if not U.is_unit(q.unit):
+            lint.report("E014", q.span, f"unknown unit '{q.unit}'")
+        elif not U.same_dimension(q.unit, ref):
+            lint.report("E014", q.span, f"the {attr} of {c.name} is in {q.unit} "
+                        f"({U.dimension(q.unit)}), expected a unit like {ref} "
+                        f"({U.dimension(ref)})")
+
+
+# ------------------------------------------------------------------ parameters
+
+
+def _parameter(lint: Lint, types: Types, p: M.Parameter) -> None:
+    unit_ok = _unit_decl(lint, p.span, p.unit, "]")
+    range_ok = _interval(lint, p.span, p.interval, p.name)
+    t = VType("number", unit=p.unit if unit_ok else None, range=p.interval, what=p.name)
+    if p.nominal is not None and unit_ok and types.fits(t, p.nominal) and range_ok:
+        types.in_range(t, p.nominal, "E015")
+    tol = p.tolerance
+    tol_type = VType("number", unit=t.unit, what=f"the tolerance of {p.name}")
+    if tol is not None and unit_ok and types.fits(tol_type, tol) and tol.value < 0:
+        lint.report("E015", tol.span, f"the tolerance of {p.name} is negative",
+                    "a tolerance widens the range on both sides: write it positive")
+    if p.applies_to is None:
+        return
+    where = lint.name_at(p.span, p.applies_to, after="for")
+    sym = lint.symbols.get(p.applies_to)
+    if sym is None or sym.kind not in ("state", "control"):
+        pool = lint.symbols.names("state", "control")
+        lint.report("E010", where, f"undefined control or state variable '{p.applies_to}'",
+                    lint.suggest(p.applies_to, pool))
+        return
+    d = sym.domain
+    if d is None or d.type != "number":
+        lint.report("E013", where, f"{p.name} is a number range but {p.applies_to} is "
+                    f"{'not a number' if d is None else _a(d.type)}",
+                    "a parameter constrains a knob or a number variable")
+    elif unit_ok and U.is_unit(d.unit) and not U.same_dimension(p.unit, d.unit):
+        lint.report("E014", where, f"{p.name} is in {p.unit or 'no unit'} but "
+                    f"{p.applies_to} is in {d.unit or 'no unit'}",
+                    f"the dimensions differ: {U.dimension(p.unit)} vs {U.dimension(d.unit)}")

@@ -1,0 +1,381 @@
+"""Immutable LTLf abstract syntax.
+
+Nodes are frozen dataclasses. Each carries an optional source `span` that is excluded from
+equality and hashing, so formulas parsed from different places compare equal when they say the
+same thing. Hashes are cached on first use because formulas are dictionary keys everywhere
+(DFA cache, translation closure) and a recursive re-hash per lookup would be quadratic.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field, fields
+from typing import ClassVar, NamedTuple
+
+
+class Span(NamedTuple):
+    """Source position, 1-based; `end_column` is exclusive (the column after the last char)."""
+
+    line: int
+    column: int
+    end_line: int
+    end_column: int
+
+
+class Formula:
+    """Base class of all LTLf nodes."""
+
+    __slots__ = ()
+    #: Operator text in the concrete syntax ("" for leaves).
+    symbol: ClassVar[str] = ""
+    #: Binding strength used by `to_text`; larger binds tighter.
+    prec: ClassVar[int] = 0
+
+    @property
+    def children(self) -> tuple[Formula, ...]:
+        return ()
+
+    def __str__(self) -> str:
+        return to_text(self)
+
+
+def _span() -> Span | None:
+    return field(default=None, compare=False, repr=False, kw_only=True)  # type: ignore[return-value]
+
+
+def _cache() -> int | None:
+    return field(default=None, compare=False, repr=False, init=False)  # type: ignore[return-value]
+
+
+def _node(cls: type) -> type:
+    """Frozen slotted dataclass whose hash is computed once and cached.
+
+    The cached hash (of strings, so per-process) is never pickled: `__reduce__` rebuilds.
+    """
+    cls = dataclass(frozen=True, slots=True)(cls)
+    names = tuple(f.name for f in fields(cls) if f.compare)
+    tag = cls.__name__
+
+    def __hash__(self: Formula) -> int:
+        h = self._hash  # type: ignore[attr-defined]
+        if h is None:
+            h = hash((tag, *(getattr(self, n) for n in names)))
+            object.__setattr__(self, "_hash", h)
+        return h
+
+    def __reduce__(self: Formula) -> tuple[object, ...]:
+        return (_rebuild, (type(self), tuple(getattr(self, n) for n in names),
+                           self.span))  # type: ignore[attr-defined]
+
+    cls.__hash__ = __hash__  # type: ignore[assignment]
+    cls.__reduce__ = __reduce__  # type: ignore[assignment]
+    return cls
+
+
+def _rebuild(cls: type, args: tuple[object, ...], span: Span | None) -> Formula:
+    return cls(*args, span=span)
+
+
+@_node
+class Top(Formula):
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "true"
+    prec: ClassVar[int] = 9
+
+
+@_node
+class Bottom(Formula):
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "false"
+    prec: ClassVar[int] = 9
+
+
+@_node
+class Atom(Formula):
+    """An opaque proposition identified by its canonical text (`press(OFF_BUTTON)`, `x < 5`)."""
+
+    text: str
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    prec: ClassVar[int] = 9
+
+
+class Unary(Formula):
+    """Operator with one operand `a`."""
+
+    __slots__ = ()
+    prec: ClassVar[int] = 8
+
+    @property
+    def children(self) -> tuple[Formula, ...]:
+        return (self.a,)  # type: ignore[attr-defined]
+
+
+class Binary(Formula):
+    """Operator with operands `a` and `b`."""
+
+    __slots__ = ()
+    #: True when `a OP b OP c` groups as `a OP (b OP c)`.
+    right_assoc: ClassVar[bool] = False
+
+    @property
+    def children(self) -> tuple[Formula, ...]:
+        return (self.a, self.b)  # type: ignore[attr-defined]
+
+
+@_node
+class Not(Unary):
+    """Negation."""
+
+    a: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "!"
+
+
+@_node
+class Next(Unary):
+    """Strong next: a next position exists and `a` holds there."""
+
+    a: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "X"
+
+
+@_node
+class WeakNext(Unary):
+    """Weak next: this is the last position, or `a` holds at the next one."""
+
+    a: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "WX"
+
+
+@_node
+class Eventually(Unary):
+    """`a` holds now or at some later position."""
+
+    a: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "F"
+
+
+@_node
+class Always(Unary):
+    """`a` holds now and at every later position."""
+
+    a: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "G"
+
+
+@_node
+class Yesterday(Unary):
+    """A previous position exists and `a` held there."""
+
+    a: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "Y"
+
+
+@_node
+class Once(Unary):
+    """`a` holds now or held at some earlier position."""
+
+    a: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "O"
+
+
+@_node
+class Historically(Unary):
+    """`a` holds now and held at every earlier position."""
+
+    a: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "H"
+
+
+@_node
+class Until(Binary):
+    """`b` holds now or later, and `a` holds at every position before that."""
+
+    a: Formula
+    b: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "U"
+    prec: ClassVar[int] = 5
+    right_assoc: ClassVar[bool] = True
+
+
+@_node
+class Release(Binary):
+    """`b` holds up to and including the first position where `a` holds (or forever)."""
+
+    a: Formula
+    b: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "R"
+    prec: ClassVar[int] = 5
+    right_assoc: ClassVar[bool] = True
+
+
+@_node
+class WeakUntil(Binary):
+    """`a U b`, or `a` holds at every position from now on."""
+
+    a: Formula
+    b: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "W"
+    prec: ClassVar[int] = 5
+    right_assoc: ClassVar[bool] = True
+
+
+@_node
+class Since(Binary):
+    """`b` held now or earlier, and `a` has held at every position after that."""
+
+    a: Formula
+    b: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "S"
+    prec: ClassVar[int] = 5
+    right_assoc: ClassVar[bool] = True
+
+
+@_node
+class And(Binary):
+    """Conjunction."""
+
+    a: Formula
+    b: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "&"
+    prec: ClassVar[int] = 4
+
+
+@_node
+class Or(Binary):
+    """Disjunction."""
+
+    a: Formula
+    b: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "|"
+    prec: ClassVar[int] = 3
+
+
+@_node
+class Implies(Binary):
+    """Implication."""
+
+    a: Formula
+    b: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "->"
+    prec: ClassVar[int] = 2
+    right_assoc: ClassVar[bool] = True
+
+
+@_node
+class Iff(Binary):
+    """Equivalence."""
+
+    a: Formula
+    b: Formula
+    span: Span | None = _span()
+    _hash: int | None = _cache()
+    symbol: ClassVar[str] = "<->"
+    prec: ClassVar[int] = 1
+
+
+UNARY_TYPES: tuple[type, ...] = (Not, Next, WeakNext, Eventually, Always, Yesterday, Once,
+                                 Historically)
+BINARY_TYPES: tuple[type, ...] = (Until, Release, WeakUntil, Since, And, Or, Implies, Iff)
+PAST_TYPES: tuple[type, ...] = (Yesterday, Once, Historically, Since)
+FUTURE_TYPES: tuple[type, ...] = (Next, WeakNext, Eventually, Always, Until, Release, WeakUntil)
+
+
+# ------------------------------------------------------------------ helpers
+
+
+def subformulas(f: Formula) -> Iterator[Formula]:
+    """Every distinct subformula, children before parents (post-order), `f` last.
+
+    Iterative so that deep formulas cannot exhaust the Python stack.
+    """
+    seen: set[Formula] = set()
+    stack: list[tuple[Formula, bool]] = [(f, False)]
+    while stack:
+        g, expanded = stack.pop()
+        if expanded:
+            if g not in seen:
+                seen.add(g)
+                yield g
+            continue
+        if g in seen:
+            continue
+        stack.append((g, True))
+        for c in reversed(g.children):
+            stack.append((c, False))
+
+
+def atoms(f: Formula) -> frozenset[str]:
+    """Texts of the atoms occurring in `f`."""
+    return frozenset(g.text for g in subformulas(f) if isinstance(g, Atom))
+
+
+def has_past(f: Formula) -> bool:
+    return any(isinstance(g, PAST_TYPES) for g in subformulas(f))
+
+
+def depth(f: Formula) -> int:
+    """Operator nesting depth (an atom has depth 0)."""
+    memo: dict[Formula, int] = {}
+    for g in subformulas(f):
+        memo[g] = 1 + max((memo[c] for c in g.children), default=-1)
+    return memo[f]
+
+
+def to_text(f: Formula) -> str:
+    """Canonical concrete syntax with the fewest parentheses that still re-parse to `f`.
+
+    Unary operators are followed by a space unless their operand is itself a unary `!` chain,
+    a parenthesised group or a leaf, which keeps `!a`, `G F a` and `X(a | b)` readable.
+    """
+    if isinstance(f, Top | Bottom):
+        return f.symbol
+    if isinstance(f, Atom):
+        return f.text
+    if isinstance(f, Unary):
+        inner = to_text(f.a)
+        if f.a.prec < f.prec:
+            return f"{f.symbol}({inner})"
+        if isinstance(f, Not):
+            return "!" + inner
+        return f"{f.symbol} {inner}"
+    assert isinstance(f, Binary)
+    left, right = to_text(f.a), to_text(f.b)
+    # Same-level neighbours need parentheses on the side the grouping does not go to.
+    if f.a.prec < f.prec or (f.a.prec == f.prec and f.right_assoc):
+        left = f"({left})"
+    if f.b.prec < f.prec or (f.b.prec == f.prec and not f.right_assoc):
+        right = f"({right})"
+    return f"{left} {f.symbol} {right}"

@@ -1,0 +1,104 @@
+"""BDD managers for the LTLf engine, on `dd` (CUDD when its extension is built, else pure Python).
+
+Two kinds of manager live here:
+
+* the *guard* manager, one per process, whose variables are atom texts in the global atom order
+  (`letters.rank`). Guards of every DFA are BDDs in it, so guards of different DFAs can be
+  combined and compared directly; a BDD is canonical, so equal guards are equal objects.
+* *workspaces* for translation: atom slots first, then the `last` flag, then closure variables.
+  Creating a CUDD manager costs milliseconds, so one workspace is reused by successive
+  translations (its variables are generic slots) and replaced only when a formula needs more
+  atom slots than it has. Dynamic reordering is off because translation relies on every atom
+  slot lying above `last` and the closure variables.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+try:  # pragma: no cover - depends on how dd was built
+    from dd import cudd as _dd
+
+    BACKEND = "cudd"
+except ImportError:  # pragma: no cover
+    from dd import autoref as _dd  # type: ignore[no-redef]
+
+    BACKEND = "autoref"
+
+Function = Any  # dd's Function type differs per backend; both share the operations we use
+BDD = _dd.BDD
+
+
+def new_manager() -> Any:
+    """A fresh manager with a fixed variable order."""
+    b = _dd.BDD()
+    if BACKEND == "cudd":
+        b.configure(reordering=False)
+    return b
+
+
+def cofactors(u: Function) -> tuple[Function, Function]:
+    """(low, high) cofactors of `u` w.r.t. its top variable, complement edges resolved."""
+    lo, hi = u.low, u.high
+    if u.negated:
+        return ~lo, ~hi
+    return lo, hi
+
+
+# ------------------------------------------------------------------ guard manager
+
+_GUARD: Any = None
+
+
+def guard_manager() -> Any:
+    """The process-wide manager in which DFA guards are expressed (variables = atom texts)."""
+    global _GUARD
+    if _GUARD is None:
+        _GUARD = new_manager()
+    return _GUARD
+
+
+def guard_var(text: str) -> Function:
+    """The guard-manager variable of atom `text`, declared (at the bottom) on first use.
+
+    Atoms are declared in the order `letters.rank` hands out, so the guard manager's variable
+    order is the global atom order.
+    """
+    b = guard_manager()
+    if text not in b.vars:
+        b.declare(text)
+    return b.var(text)
+
+
+# ------------------------------------------------------------------ translation workspaces
+
+
+class Workspace:
+    """A manager laid out as atom slots `a0..a{k-1}`, then `last`, then closure vars `c0...`."""
+
+    def __init__(self, atom_slots: int) -> None:
+        self.bdd = new_manager()
+        self.atom_slots = atom_slots
+        self.bdd.declare(*(f"a{i}" for i in range(atom_slots)), "last")
+        self.last_level = self.bdd.level_of_var("last")
+        self.closure_vars = 0
+        self.true = self.bdd.true
+        self.false = self.bdd.false
+        self.last = self.bdd.var("last")
+
+    def ensure_closure(self, n: int) -> None:
+        if n > self.closure_vars:
+            self.bdd.declare(*(f"c{i}" for i in range(self.closure_vars, n)))
+            self.closure_vars = n
+
+
+_WORKSPACE: Workspace | None = None
+
+
+def workspace(atom_slots: int, closure_vars: int) -> Workspace:
+    """A workspace with at least the given capacity (reused across translations)."""
+    global _WORKSPACE
+    if _WORKSPACE is None or _WORKSPACE.atom_slots < atom_slots:
+        _WORKSPACE = Workspace(max(64, 2 * atom_slots))
+    _WORKSPACE.ensure_closure(closure_vars)
+    return _WORKSPACE

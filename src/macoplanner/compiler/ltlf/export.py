@@ -1,0 +1,183 @@
+"""DFA exports: Graphviz DOT, JSON and HOA v1.
+
+Guards are printed as irredundant sums of products (Minato–Morreale ISOP on the guard BDD),
+in LTLf syntax, so a label such as `press(OFF_BUTTON) & !load == OFF` re-parses as a formula
+(a comparison is an atom, so `!load == OFF` is `!(load == OFF)`).
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+from macoplanner.compiler.ltlf import ast, bdd_backend
+from macoplanner.compiler.ltlf.bdd_backend import Function
+from macoplanner.compiler.ltlf.dfa import DFA
+
+Cube = tuple[tuple[str, bool], ...]
+
+
+def isop(u: Function) -> list[Cube]:
+    """An irredundant sum-of-products cover of `u` (a guard-manager BDD), cubes as
+    ((atom, polarity), ...) in variable order."""
+    b = bdd_backend.guard_manager()
+    memo: dict[tuple[Function, Function], tuple[list[Cube], Function]] = {}
+
+    def go(lower: Function, upper: Function) -> tuple[list[Cube], Function]:
+        if lower == b.false:
+            return [], b.false
+        if upper == b.true:
+            return [()], b.true
+        key = (lower, upper)
+        got = memo.get(key)
+        if got is not None:
+            return got
+        top = lower if lower.level <= upper.level else upper
+        var = top.var
+        x = b.var(var)
+        l0, l1 = b.let({var: False}, lower), b.let({var: True}, lower)
+        u0, u1 = b.let({var: False}, upper), b.let({var: True}, upper)
+        c0, f0 = go(l0 & ~u1, u0)
+        c1, f1 = go(l1 & ~u0, u1)
+        rest = (l0 & ~f0) | (l1 & ~f1)
+        cs, fs = go(rest, u0 & u1)
+        cover = ([((var, False), *c) for c in c0] + [((var, True), *c) for c in c1] + cs)
+        result = (cover, (~x & f0) | (x & f1) | fs)
+        memo[key] = result
+        return result
+
+    return go(u, u)[0]
+
+
+def cover_formula(cover: list[Cube]) -> ast.Formula:
+    """The cover as an LTLf propositional formula (`true`/`false` for the trivial cases)."""
+    if not cover:
+        return ast.Bottom()
+    terms: list[ast.Formula] = []
+    for cube in cover:
+        lits: list[ast.Formula] = [ast.Atom(v) if pos else ast.Not(ast.Atom(v)) for v, pos in cube]
+        if not lits:
+            return ast.Top()
+        term = lits[0]
+        for lit in lits[1:]:
+            term = ast.And(term, lit)
+        terms.append(term)
+    out = terms[0]
+    for t in terms[1:]:
+        out = ast.Or(out, t)
+    return out
+
+
+def guard_text(u: Function) -> str:
+    """A readable, re-parseable Boolean expression for a guard BDD."""
+    return ast.to_text(cover_formula(isop(u)))
+
+
+def _transitions(dfa: DFA) -> list[tuple[int, int, Function]]:
+    out = []
+    for s in range(dfa.num_states):
+        for t, g in sorted(dfa.guards(s).items()):
+            out.append((s, t, g))
+    return out
+
+
+# ------------------------------------------------------------------ DOT
+
+
+def _dot_quote(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+
+
+def to_dot(dfa: DFA, name: str = "DFA") -> str:
+    """Graphviz text: double circles accept, the dead state (if any) is dashed and grey, one
+    edge per (source, target) labelled with its guard."""
+    lines = [f"digraph {_dot_quote(name)} {{", "  rankdir=LR;",
+             '  node [shape=circle, fontname="Helvetica"];',
+             '  edge [fontname="Courier"];',
+             '  __start [shape=point, label=""];',
+             f"  __start -> {dfa.initial};"]
+    if dfa.formula is not None:
+        lines.insert(2, f"  label={_dot_quote(ast.to_text(dfa.formula))}; labelloc=t;")
+    for s in range(dfa.num_states):
+        attrs = ["shape=doublecircle"] if s in dfa.accepting else []
+        if dfa.is_dead(s):
+            attrs += ["style=dashed", "color=grey50", "fontcolor=grey50"]
+        if attrs:
+            lines.append(f"  {s} [{', '.join(attrs)}];")
+    for s, t, g in _transitions(dfa):
+        lines.append(f"  {s} -> {t} [label={_dot_quote(guard_text(g))}];")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------ JSON
+
+
+def to_dict(dfa: DFA) -> dict[str, Any]:
+    """Plain data: states are 0..num_states-1; `dead` lists states that cannot reach
+    acceptance; each transition carries its guard as text."""
+    return {
+        "formula": ast.to_text(dfa.formula) if dfa.formula is not None else None,
+        "atoms": sorted(dfa.atoms),
+        "states": dfa.num_states,
+        "initial": dfa.initial,
+        "accepting": sorted(dfa.accepting),
+        "dead": [s for s in range(dfa.num_states) if dfa.is_dead(s)],
+        "transitions": [{"from": s, "to": t, "guard": guard_text(g)}
+                        for s, t, g in _transitions(dfa)],
+    }
+
+
+def to_json(dfa: DFA, indent: int | None = 2) -> str:
+    return json.dumps(to_dict(dfa), indent=indent)
+
+
+# ------------------------------------------------------------------ HOA
+
+
+def _hoa_quote(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def to_hoa(dfa: DFA, name: str | None = None) -> str:
+    """HOA v1 in the convention Spot uses for finite-word automata.
+
+    `Acceptance: 1 Inf(0)` with state-based marks: a finite word is accepted iff the run ends
+    in a state marked `{0}` (Spot's `autfilt --to-finite` / LTLf outputs read the same way).
+    `AP:` lists the atom texts in the global atom order; edge labels use their indices.
+    Traces are non-empty, so the mark on the initial state does not speak about the empty
+    word (minimization may merge the initial state with an accepting one).
+    """
+    aps = sorted(dfa.atoms, key=_ap_order)
+    index = {a: i for i, a in enumerate(aps)}
+    title = name if name is not None else (
+        ast.to_text(dfa.formula) if dfa.formula is not None else "DFA")
+    out = ["HOA: v1", f"name: {_hoa_quote(title)}", f"States: {dfa.num_states}",
+           f"Start: {dfa.initial}",
+           "AP: " + " ".join([str(len(aps)), *(_hoa_quote(a) for a in aps)]),
+           "acc-name: Buchi", "Acceptance: 1 Inf(0)",
+           "properties: trans-labels explicit-labels state-acc deterministic complete",
+           "--BODY--"]
+    for s in range(dfa.num_states):
+        out.append(f"State: {s}" + (" {0}" if s in dfa.accepting else ""))
+        for t, g in sorted(dfa.guards(s).items()):
+            out.append(f"[{_hoa_label(isop(g), index)}] {t}")
+    out.append("--END--")
+    return "\n".join(out) + "\n"
+
+
+def _ap_order(text: str) -> int:
+    from macoplanner.compiler.ltlf.letters import rank
+
+    return rank(text)
+
+
+def _hoa_label(cover: list[Cube], index: dict[str, int]) -> str:
+    if not cover:
+        return "f"
+    terms = []
+    for cube in cover:
+        if not cube:
+            return "t"
+        terms.append("&".join(("" if pos else "!") + str(index[v]) for v, pos in cube))
+    return " | ".join(terms)

@@ -1,0 +1,796 @@
+"""Hypothesis strategies: random well-formed specs (as IR or as text), plans, tasks, state
+documents and check reports.
+
+A generated device is well-formed, not just parsable: every name it uses is declared, names
+are unique in the device namespace and never a keyword, comparisons are typed (an enum
+variable against one of its values, a number against a quantity in its unit, an LED against
+ON/OFF), bound controls take their variable's domain, the modes of an FSM are mutually
+exclusive (each fixes a different value of one enum variable), auto transitions cannot cycle
+(they only set variables no auto condition reads, to constants), procedure branches and
+`run`s name existing steps and procedures. What it does not promise: that its spec tests
+pass, that provenance quotes are really in a manual, or that rules are consistent.
+
+Sizes stay small (a few items of each kind) so that 10,000 examples run in seconds.
+
+- `devices()`, `specs()`: IR (no spans). `spec_texts()`: canonical text with random layout
+  noise, own-line and trailing comments and blank lines (`noisy_text` on any canonical text).
+- `conditions(device)`, `patterns(device)`, `primitives(device)`, `ltl_formulas(device)`.
+- `plans(device=None)`, `tasks()`, `device_states()`, `device_memories()`, `check_reports()`.
+"""
+
+from __future__ import annotations
+
+import random
+import re
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from hypothesis import strategies as st
+
+from macoplanner.compiler.fmt.printer import format_spec
+from macoplanner.grammar.parser import _lark
+from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import model as M
+from macoplanner.ir_schema import plan as P
+
+Draw = Callable[[st.SearchStrategy[Any]], Any]
+
+
+def _keywords() -> frozenset[str]:
+    words = set()
+    for t in _lark().terminals:
+        if t.pattern.type == "str" and re.fullmatch(r"[a-z_]+", t.pattern.value):
+            words.add(t.pattern.value)
+    # LTLf operators and constants, so names can appear in raw formulas.
+    return frozenset(words | {"true", "false", "X", "WX", "F", "G", "U", "R", "W", "Y", "O",
+                              "H", "S", "ON", "OFF"})
+
+
+KEYWORDS = _keywords()
+
+# ------------------------------------------------------------------ basic values
+
+_TEXT_ALPHABET = st.characters(
+    codec="utf-8", exclude_categories=("Cs", "Cc", "Zl", "Zp"), exclude_characters="~",
+) | st.sampled_from('"\\#@{}\t\n ')
+
+_TRICKY = ("", "plain", 'say "hi"', "back\\slash", "tab\there", "two\nlines", "# no comment",
+           "@m:3 no provenance", "{braces}", "ünïcode 20 °C", "  spaced  ", "\\\"")
+# Mostly a pool of strings that stress quoting (one draw), sometimes arbitrary text.
+strings = st.sampled_from(_TRICKY) | st.text(_TEXT_ALPHABET, max_size=8)
+# One draw per number: integers and two-decimal fractions, negative ones included.
+numbers = st.integers(-20_000, 100_000).map(lambda i: i / 100 if i % 4 else float(i // 400))
+UNITS = ("s", "Hz", "mW", "V", "%", "mm")
+_LOWER = ("engine", "load", "temp", "speed", "power", "fault", "ready", "door", "run_s", "trip")
+_UPPER = ("BTN", "SWITCH", "KNOB", "LED", "ESTOP", "SELECT", "KEY_SW", "DISPLAY", "SENSOR")
+_VALUES = ("OPEN", "CLOSED", "LOW", "HIGH", "FWD", "REV", "STOPPED", "RUNNING", "IDLE", "PANEL")
+_MODES = ("IDLE_MODE", "RUNNING_MODE", "FAULT_MODE", "STANDBY", "ARMED")
+_TEMPLATES = ("ltl", "invariant", "forbid", "precedence", "response", "absence")
+_SHAPES = ("round", "rect", "mushroom", "key", "lever")
+_BARE = ("press", "toggle", "rotate", "wait", "move_to")
+
+
+_INTS: dict[tuple[int, int], st.SearchStrategy[int]] = {}
+
+
+def _int(draw: Draw, lo: int, hi: int) -> int:
+    """`draw(st.integers(lo, hi))` without building (or looking up) the strategy each time."""
+    strategy = _INTS.get((lo, hi))
+    if strategy is None:
+        strategy = _INTS[(lo, hi)] = st.integers(lo, hi)
+    return draw(strategy)
+
+
+def _pick(draw: Draw, seq: Sequence[Any]) -> Any:
+    """One element; a drawn index is cheaper than a fresh `sampled_from` and shrinks alike."""
+    return seq[_int(draw, 0, len(seq) - 1)] if len(seq) > 1 else seq[0]
+
+
+def _flags(draw: Draw, n: int) -> list[bool]:
+    """n independent coin flips from one draw (shrinks to all False)."""
+    bits = _int(draw, 0, (1 << n) - 1)
+    return [bool(bits >> i & 1) for i in range(n)]
+
+
+def _count(draw: Draw, most: int) -> int:
+    """0..most, each half as likely as the one before (keeps specs short)."""
+    if most <= 0:
+        return 0
+    top = (1 << most) - 1
+    return most - (top - _int(draw, 0, top)).bit_length()  # draw 0 (shrunk) -> 0
+
+
+def quantities(unit: str | None = None) -> st.SearchStrategy[X.Quantity]:
+    return numbers.map(lambda v: X.Quantity(value=v, unit=unit))
+
+
+def _interval(draw: Draw) -> tuple[float, float]:
+    a, b = draw(numbers), draw(numbers)
+    return (min(a, b), max(a, b))
+
+
+def _within(draw: Draw, iv: tuple[float, float]) -> float:
+    lo, hi = iv
+    return _pick(draw, (lo, hi, (lo + hi) / 2))
+
+
+@dataclass
+class _Names:
+    """Unique, keyword-free names over one device's namespace."""
+
+    used: set[str] = field(default_factory=set)
+
+    def new(self, draw: Draw, pool: Sequence[str]) -> str:
+        stem = _pick(draw, pool)
+        name, i = stem, 2
+        while name in self.used or name in KEYWORDS:
+            name, i = f"{stem}_{i}", i + 1
+        self.used.add(name)
+        return name
+
+
+# ------------------------------------------------------------------ vocabulary
+
+
+@dataclass
+class Vocab:
+    """The declared names of a device being generated, with their domains."""
+
+    states: list[M.StateVar] = field(default_factory=list)
+    controls: list[M.Control] = field(default_factory=list)
+    modes: list[str] = field(default_factory=list)
+    manuals: list[M.Manual] = field(default_factory=list)
+
+    def controls_of(self, *kinds: str) -> list[M.Control]:
+        return [c for c in self.controls if c.kind in kinds]
+
+    def positional(self) -> list[M.Control]:
+        return [c for c in self.controls if c.positions]
+
+    def knobs(self) -> list[M.Control]:
+        return [c for c in self.controls if c.range is not None]
+
+
+def vocab_of(device: M.Device) -> Vocab:
+    return Vocab(list(device.states), list(device.controls), [m.name for m in device.modes],
+                 list(device.manuals))
+
+
+def _provenance(draw: Draw, v: Vocab) -> M.Provenance | None:
+    """None half the time; else lines L or L-R, with a quote a quarter of the time."""
+    if not v.manuals:
+        return None
+    shape = _int(draw, 0, 7)
+    if shape < 4:
+        return None
+    m = _pick(draw, v.manuals)
+    first = _int(draw, 1, 400)
+    last = first + (_int(draw, 1, 9) if shape in (5, 7) else 0)
+    quote = draw(strings) if shape >= 6 else None
+    return M.Provenance(manual=m.alias, file=m.path, lines=(first, last), quote=quote)
+
+
+# ------------------------------------------------------------------ conditions
+
+
+def _value_of(draw: Draw, s: M.StateVar) -> X.Ref | X.BoolLit | X.Quantity:
+    if s.type == "enum":
+        return X.Ref(name=_pick(draw, s.values))
+    if s.type == "bool":
+        return X.BoolLit(value=bool(_int(draw, 0, 1)))
+    return X.Quantity(value=_within(draw, s.range) if s.range else draw(numbers), unit=s.unit)
+
+
+def _state_atom(draw: Draw, v: Vocab, exclude: frozenset[str] = frozenset(),
+                modes: bool = True, controls: bool = True) -> X.Expr:
+    states = [s for s in v.states if s.name not in exclude]
+    shown = [c for c in v.controls if c.positions or c.kind == "led"] if controls else []
+    kinds = ["state"] * 3 * bool(states) + ["control"] * bool(shown)
+    kinds += ["mode"] * bool(modes and v.modes)
+    if not kinds:
+        return X.BoolLit(value=bool(_int(draw, 0, 1)))
+    kind = _pick(draw, kinds)
+    if kind == "mode":
+        return X.Ref(name=_pick(draw, v.modes))
+    if kind == "control":
+        c = _pick(draw, shown)
+        values = ("ON", "OFF") if c.kind == "led" else c.positions
+        return X.Cmp(left=X.Ref(name=c.name), op=_pick(draw, ("==", "!=")),
+                     right=X.Ref(name=_pick(draw, values)))
+    s = _pick(draw, states)
+    if s.type == "bool":
+        return X.Ref(name=s.name)
+    op = _pick(draw, ("==", "!=") if s.type == "enum" else X.CMP_OPS)
+    return X.Cmp(left=X.Ref(name=s.name), op=op, right=_value_of(draw, s))
+
+
+def _combine(kind: str, parts: list[X.Expr]) -> X.Expr:
+    """And/Or with nested same-kind arguments spliced in, as the parser builds them."""
+    cls = X.And if kind == "and" else X.Or
+    args = [a for p in parts for a in (p.args if isinstance(p, cls) else (p,))]
+    return cls(args=tuple(args))
+
+
+def _condition(draw: Draw, atom: Callable[[], X.Expr], depth: int) -> X.Expr:
+    shape = _int(draw, 0, 9) if depth > 0 else 0
+    if shape <= 4:
+        return atom()
+    if shape == 5:
+        return X.Not(arg=_condition(draw, atom, depth - 1))
+    if shape == 9:
+        return X.Implies(left=_condition(draw, atom, depth - 1),
+                         right=_condition(draw, atom, depth - 1))
+    parts = [_condition(draw, atom, depth - 1) for _ in range(2 + bool(_int(draw, 0, 1)))]
+    return _combine("and" if shape <= 7 else "or", parts)
+
+
+def _state_condition(draw: Draw, v: Vocab, depth: int = 1, **kw: Any) -> X.Expr:
+    return _condition(draw, lambda: _state_atom(draw, v, **kw), depth)
+
+
+def _trace_condition(draw: Draw, v: Vocab, depth: int = 1) -> X.Expr:
+    """A condition that may also hold action patterns (rule templates)."""
+    def atom() -> X.Expr:
+        return _pattern(draw, v) if _int(draw, 0, 2) == 0 else _state_atom(draw, v)
+    return _condition(draw, atom, depth)
+
+
+@st.composite
+def conditions(draw: Draw, device: M.Device, actions: bool = False, depth: int = 2) -> X.Expr:
+    """A typed condition over the device's names (with action patterns if `actions`)."""
+    v = vocab_of(device)
+    return _trace_condition(draw, v, depth) if actions else _state_condition(draw, v, depth)
+
+
+# ------------------------------------------------------------------ actions and patterns
+
+
+def _pattern(draw: Draw, v: Vocab, wildcards: bool = True) -> X.Pattern:
+    buttons, positional, knobs = v.controls_of("button", "estop"), v.positional(), v.knobs()
+    options = ["bare", "move_to"] + ["press"] * bool(buttons) + ["toggle"] * bool(positional)
+    options += ["rotate"] * bool(knobs)
+    kind = _pick(draw, options)
+    if kind == "bare":
+        return X.Pattern(primitive=_pick(draw, _BARE))
+    wild = wildcards and _int(draw, 0, 3) == 0
+    if kind == "move_to":
+        target: Any = X.TargetAny() if wild else X.TargetName(name=_pick(draw, v.controls).name)
+        return X.Pattern(primitive="move_to", target=target)
+    if kind == "press":
+        if wild:
+            target = _pick(draw, (X.TargetAny(), X.TargetKind(control_kind="button")))
+        else:
+            target = X.TargetName(name=_pick(draw, buttons).name)
+        return X.Pattern(primitive="press", target=target)
+    if kind == "toggle":
+        if wild:
+            return X.Pattern(primitive="toggle", target=X.TargetAny(), value=X.Wildcard())
+        c = _pick(draw, positional)
+        value = _pick(draw, [X.Wildcard()] + [X.Ref(name=p) for p in c.positions])
+        return X.Pattern(primitive="toggle", target=X.TargetName(name=c.name), value=value)
+    c = _pick(draw, knobs)
+    value = X.Wildcard() if wild else draw(quantities(c.unit))
+    return X.Pattern(primitive="rotate", target=X.TargetName(name=c.name), value=value)
+
+
+@st.composite
+def patterns(draw: Draw, device: M.Device) -> X.Pattern:
+    return _pattern(draw, vocab_of(device))
+
+
+def _primitive(draw: Draw, v: Vocab) -> M.ActionCall:
+    buttons, positional, knobs = v.controls_of("button", "estop"), v.positional(), v.knobs()
+    options = ["move_to", "verify", "wait"] + ["press"] * bool(buttons)
+    options += ["toggle"] * bool(positional) + ["rotate"] * bool(knobs)
+    kind = _pick(draw, options)
+    if kind == "verify":
+        return M.ActionCall(primitive="verify", condition=_state_condition(draw, v, depth=0))
+    if kind == "wait":
+        return M.ActionCall(primitive="wait",
+                            seconds=draw(quantities(_pick(draw, ("s", "min")))))
+    if kind == "move_to":
+        return M.ActionCall(primitive="move_to", target=_pick(draw, v.controls).name)
+    if kind == "press":
+        return M.ActionCall(primitive="press", target=_pick(draw, buttons).name)
+    if kind == "toggle":
+        c = _pick(draw, positional)
+        return M.ActionCall(primitive="toggle", target=c.name,
+                            value=X.Ref(name=_pick(draw, c.positions)))
+    c = _pick(draw, knobs)
+    return M.ActionCall(primitive="rotate", target=c.name,
+                        value=X.Quantity(value=_within(draw, c.range), unit=c.unit))
+
+
+@st.composite
+def primitives(draw: Draw, device: M.Device) -> M.ActionCall:
+    """A plan primitive over the device's controls (the body of a test or procedure step)."""
+    return _primitive(draw, vocab_of(device))
+
+
+def _effect(draw: Draw, v: Vocab, s: M.StateVar, pattern: X.Pattern | None,
+            constant: bool = False) -> M.Effect:
+    op, value = "=", _value_of(draw, s)
+    when = None
+    if not constant:
+        shape = _int(draw, 0, 5)
+        if s.type == "number" and shape == 1:
+            op = _pick(draw, ("+=", "-="))
+        elif (s.type == "number" and shape == 2 and pattern is not None
+              and pattern.primitive in ("rotate", "wait")):
+            op = "+=" if pattern.primitive == "wait" else "="
+            value = X.ParamRef(name="$seconds" if pattern.primitive == "wait" else "$value")
+        if shape >= 4:
+            when = _state_condition(draw, v, depth=0)
+    return M.Effect(var=s.name, op=op, value=value, when=when, provenance=_provenance(draw, v))
+
+
+def _action_rule(draw: Draw, v: Vocab) -> M.ActionRule:
+    pattern = _pattern(draw, v)
+    requires = tuple(
+        M.Requirement(condition=_state_condition(draw, v),
+                      message=draw(strings) if bool(_int(draw, 0, 1)) else None,
+                      provenance=_provenance(draw, v))
+        for _ in range(_count(draw, 2)))
+    effects = tuple(_effect(draw, v, _pick(draw, v.states), pattern)
+                    for _ in range(_count(draw, 2)))
+    return M.ActionRule(pattern=pattern, requires=requires, effects=effects,
+                        provenance=_provenance(draw, v))
+
+
+# ------------------------------------------------------------------ vocabulary items
+
+
+def _state_var(draw: Draw, names: _Names, v: Vocab) -> M.StateVar:
+    name = names.new(draw, _LOWER)
+    ty = _pick(draw, ("enum", "bool", "number"))
+    has_unit, has_range, has_default = _flags(draw, 3)
+    kw: dict[str, Any] = {}
+    if ty == "enum":
+        kw["values"] = tuple(dict.fromkeys(_pick(draw, _VALUES) for _ in range(1 + _count(draw, 2))))
+    elif ty == "number":
+        kw["unit"] = _pick(draw, UNITS) if has_unit else None
+        kw["range"] = _interval(draw) if has_range else None
+    s = M.StateVar(name=name, type=ty, **kw)
+    default = _value_of(draw, s) if has_default else None
+    return s.model_copy(update={"default": default, "provenance": _provenance(draw, v)})
+
+
+def _geometry(draw: Draw) -> M.Geometry:
+    at, size, square, shape, color, stroke, travel, force, rotation, units = _flags(draw, 10)
+    g: dict[str, Any] = {}
+    if at:
+        g["at"], g["at_unit"] = (draw(numbers), draw(numbers)), "mm" if units else None
+    if size:
+        w = draw(numbers)
+        g["size"] = (w, w if square else draw(numbers))
+        g["size_unit"] = "mm" if units else None
+    if shape:
+        g["shape"] = _pick(draw, _SHAPES)
+    if color:
+        g["color"] = _pick(draw, ("red", "green", "black", "orange"))
+    for key, unit, present in (("stroke", "mm", stroke), ("travel", "mm", travel),
+                               ("force", "N", force)):
+        if present:
+            g[key] = X.Quantity(value=draw(numbers), unit=unit if units else None)
+    if rotation:
+        g["rotation"], g["rotation_unit"] = _interval(draw), "deg" if units else None
+    return M.Geometry(**g) if bool(_int(draw, 0, 1)) else M.Geometry()
+
+
+def _control(draw: Draw, names: _Names, v: Vocab, bound: set[str]) -> M.Control:
+    kind = _pick(draw, M.CONTROL_KINDS)
+    name = names.new(draw, _UPPER)
+    bind, label, aliases, default, readonly = _flags(draw, 5)
+    kw: dict[str, Any] = {}
+    free = [s for s in v.states if s.name not in bound]
+    enums = [s for s in free if s.type == "enum"]
+    nums = [s for s in free if s.type == "number" and s.range]
+    if kind in M.POSITIONAL_KINDS:
+        if bind and enums:
+            s = _pick(draw, enums)
+            kw["bind"], kw["positions"] = s.name, s.values
+            bound.add(s.name)
+        else:
+            pool = _VALUES + ("ON", "OFF")
+            kw["positions"] = tuple(dict.fromkeys(_pick(draw, pool)
+                                                  for _ in range(1 + _count(draw, 2))))
+        if default:
+            kw["default"] = _pick(draw, kw["positions"])
+    elif kind == "knob":
+        if bind and nums:
+            s = _pick(draw, nums)
+            kw["bind"], kw["range"], kw["unit"] = s.name, s.range, s.unit
+            bound.add(s.name)
+        else:
+            kw["range"], kw["unit"] = _interval(draw), _pick(draw, (None,) + UNITS)
+    elif kind == "led" and bind:
+        kw["lit"] = _state_condition(draw, v, modes=False, controls=False)
+    elif kind in ("display", "sensor") and bind and v.states:
+        kw["shows"] = _pick(draw, v.states).name
+    if label:
+        kw["label"] = draw(strings)
+    if aliases:
+        kw["aliases"] = tuple(draw(strings) for _ in range(1 + bool(_int(draw, 0, 1))))
+    kw["readonly"] = readonly and kind in ("sensor", "switch")
+    return M.Control(name=name, kind=kind, geometry=_geometry(draw),
+                     provenance=_provenance(draw, v), **kw)
+
+
+# ------------------------------------------------------------------ behaviour items
+
+
+def _autos(draw: Draw, names: _Names, v: Vocab) -> list[M.AutoTransition]:
+    """Each auto sets its own variable to a constant; no auto condition reads those, so the
+    fixpoint cannot cycle."""
+    if len(v.states) < 2:
+        return []
+    targets = list({_pick(draw, v.states).name: None for _ in range(_count(draw, 2))})
+    read = frozenset(targets)
+    return [M.AutoTransition(
+        name=names.new(draw, ("settle", "trip", "warm", "crank")),
+        when=_state_condition(draw, v, exclude=read, modes=False, controls=False),
+        effects=(_effect(draw, v, next(s for s in v.states if s.name == t), None, True),),
+        provenance=_provenance(draw, v),
+    ) for t in targets]
+
+
+def _modes_and_fsm(draw: Draw, names: _Names, v: Vocab) -> tuple[list[M.Mode], list[M.Fsm]]:
+    """Modes fixing distinct values of one enum variable (so they exclude each other)."""
+    enums = [s for s in v.states if s.type == "enum"]
+    shape = _int(draw, 0, 3)
+    if not enums or shape == 0:
+        return [], []
+    s = _pick(draw, enums)
+    values = list(dict.fromkeys(_pick(draw, s.values) for _ in range(1 + _count(draw, 2))))
+    modes = []
+    for value in values:
+        pred: X.Expr = X.Cmp(left=X.Ref(name=s.name), op="==", right=X.Ref(name=value))
+        if _int(draw, 0, 3) == 0:
+            pred = _combine("and", [pred, _state_atom(draw, v, modes=False)])
+        modes.append(M.Mode(name=names.new(draw, _MODES), predicate=pred,
+                            provenance=_provenance(draw, v)))
+    v.modes = [m.name for m in modes]
+    if shape == 1:
+        return modes, []
+    transitions = tuple(M.FsmTransition(
+        sources=tuple(dict.fromkeys(_pick(draw, v.modes) for _ in range(1 + bool(_int(draw, 0, 1))))),
+        target=_pick(draw, v.modes),
+        trigger=_pattern(draw, v) if _int(draw, 0, 2) else None,
+        guard=_state_condition(draw, v, depth=0) if bool(_int(draw, 0, 1)) else None,
+        provenance=_provenance(draw, v),
+    ) for _ in range(_count(draw, 3)))
+    initial = _pick(draw, v.modes) if bool(_int(draw, 0, 1)) else None
+    fsm = M.Fsm(name=names.new(draw, ("modes", "safety_fsm")), initial=initial,
+                transitions=transitions, provenance=_provenance(draw, v))
+    return modes, [fsm]
+
+
+def _branch(draw: Draw, n: int, others: Sequence[str]) -> M.Branch:
+    kind = _pick(draw, ("abort", "goto") + ("run",) * bool(others))
+    if kind == "goto":
+        return M.Branch(kind="goto", step=_int(draw, 1, n))
+    if kind == "run":
+        return M.Branch(kind="run", procedure=_pick(draw, others))
+    return M.Branch(kind="abort")
+
+
+def _step(draw: Draw, v: Vocab, i: int, n: int, others: Sequence[str]) -> M.ProcStep:
+    when, pre, post, guard, retry, every = _flags(draw, 6)
+    kw: dict[str, Any] = {}
+    for key, present in (("when", when), ("pre", pre), ("post", post)):
+        if present and bool(_int(draw, 0, 1)):
+            kw[key] = _state_condition(draw, v, depth=0)
+    if guard and bool(_int(draw, 0, 1)):
+        kw["guard"] = M.Guard(condition=_state_condition(draw, v, depth=0),
+                              branch=_branch(draw, n, others))
+    if retry and bool(_int(draw, 0, 1)):
+        kw["retry"] = _int(draw, 0, 3)
+        kw["retry_every"] = draw(quantities("s")) if every else None
+    return M.ProcStep(index=i, action=_primitive(draw, v), provenance=_provenance(draw, v), **kw)
+
+
+def _procedures(draw: Draw, names: _Names, v: Vocab) -> list[M.Procedure]:
+    proc_names = [names.new(draw, ("TP_01", "TG_03", "START", "STOP"))
+                  for _ in range(1 + _count(draw, 1))]
+    out = []
+    for name in proc_names:
+        n = 1 + _count(draw, 2)
+        others = [p for p in proc_names if p != name]
+        steps = tuple(_step(draw, v, i, n, others) for i in range(1, n + 1))
+        has_pre, has_post = _flags(draw, 2)
+        pre = _state_condition(draw, v, depth=0) if has_pre else None
+        post = _state_condition(draw, v, depth=0) if has_post else None
+        out.append(M.Procedure(
+            name=name, title=draw(strings), steps=steps,
+            pre=pre, pre_provenance=_provenance(draw, v) if pre else None,
+            post=post, post_provenance=_provenance(draw, v) if post else None,
+            provenance=_provenance(draw, v)))
+    return out
+
+
+def _parameters(draw: Draw, names: _Names, v: Vocab) -> list[M.Parameter]:
+    targets: list[tuple[str | None, str | None]] = [(None, _pick(draw, UNITS))]
+    targets += [(s.name, s.unit) for s in v.states if s.type == "number"]
+    targets += [(c.name, c.unit) for c in v.knobs()]
+    out = []
+    for _ in range(1 + _count(draw, 1)):
+        applies_to, unit = _pick(draw, targets)
+        iv = _interval(draw)
+        nominal, tolerance, cue = _flags(draw, 3)
+        out.append(M.Parameter(
+            name=names.new(draw, ("setpoint", "cooldown", "speed_sp", "power_sp")),
+            unit=unit, interval=iv,
+            nominal=X.Quantity(value=_within(draw, iv), unit=unit) if nominal else None,
+            tolerance=draw(quantities(unit)) if tolerance else None, applies_to=applies_to,
+            cue=draw(strings) if cue else None, provenance=_provenance(draw, v)))
+    return out
+
+
+def template_formula(template: str, args: Sequence[Any]) -> str:
+    """The LTLf text the parser gives a templated rule (kept equal by the round-trip tests)."""
+    t, p = X.to_text, X.pattern_text
+    if template == "invariant":
+        return f"G({t(args[0])})"
+    if template == "forbid":
+        return f"G(({t(args[1])}) -> !{p(args[0])})"
+    if template == "precedence":
+        return f"!{p(args[1])} W ({t(args[0])})"
+    if template == "response":
+        return f"G(({t(args[0])}) -> F({t(args[1])}))"
+    return f"G(({t(args[0])}) -> G(!({t(args[1])})))"
+
+
+_LTL_SHAPES = ("G({a} -> X {b})", "G({a} -> WX {b})", "F({a})", "G(!({a} & {b}))", "{a} U {b}",
+               "!{a} W {b}", "G({a} -> F({b}))", "H({a})", "G({a} -> O({b}))", "{a} S {b}",
+               "G(({a}) | !({b}))", "{a} R {b}", "F({a}) <-> G({b})", "G({a}) & F {b}")
+
+
+def _ltl_formula(draw: Draw, v: Vocab) -> str:
+    def atom() -> str:
+        if v.controls and bool(_int(draw, 0, 1)):
+            return X.pattern_text(_pattern(draw, v, wildcards=False))
+        return X.to_text(_state_atom(draw, v))
+    return _pick(draw, _LTL_SHAPES).format(a=atom(), b=atom())
+
+
+@st.composite
+def ltl_formulas(draw: Draw, device: M.Device) -> str:
+    """A raw LTLf formula of a simple shape over the device's atoms."""
+    return _ltl_formula(draw, vocab_of(device))
+
+
+def _rule(draw: Draw, names: _Names, v: Vocab) -> M.Rule:
+    template = _pick(draw, _TEMPLATES)
+    name = names.new(draw, ("stop_requires_load_off", "load_needs_voltage", "no_restart",
+                            "keep_running"))
+    args: tuple[Any, ...] = ()
+    if template == "ltl":
+        formula = _ltl_formula(draw, v)
+    else:
+        if template == "invariant":
+            args = (_state_condition(draw, v),)
+        elif template == "forbid":
+            args = (_pattern(draw, v), _state_condition(draw, v))
+        elif template == "precedence":
+            args = (_state_condition(draw, v), _pattern(draw, v))
+        else:
+            args = (_trace_condition(draw, v), _state_condition(draw, v, depth=0))
+        formula = template_formula(template, args)
+    return M.Rule(name=name, template=template, formula=formula, args=args,
+                  provenance=_provenance(draw, v))
+
+
+def _test(draw: Draw, names: _Names, v: Vocab, procedures: Sequence[str],
+          checks: Sequence[str]) -> M.SpecTest:
+    given = {}
+    for _ in range(_count(draw, 2)):
+        s = _pick(draw, v.states)
+        given[s.name] = _value_of(draw, s)
+    kw: dict[str, Any] = {}
+    if procedures and _int(draw, 0, 2) == 0:
+        kw["run"] = _pick(draw, procedures)
+    else:
+        kw["steps"] = tuple(_primitive(draw, v) for _ in range(_count(draw, 3)))
+    expect = _pick(draw, ("accepted", "rejected"))
+    expected: tuple[M.ExpectedViolation, ...] = ()
+    if expect == "rejected" and checks:
+        expected = tuple(M.ExpectedViolation(rule=_pick(draw, checks),
+                                             step=_int(draw, 1, 4))
+                         for _ in range(_count(draw, 2)))
+    return M.SpecTest(name=names.new(draw, ("stop_ok", "rejects", "tg03")), given=given,
+                      expect=expect, expected=expected, **kw)
+
+
+# ------------------------------------------------------------------ devices and specs
+
+
+@st.composite
+def devices(draw: Draw, names: _Names | None = None) -> M.Device:
+    """A random well-formed device (see the module docstring for what that promises)."""
+    names = names or _Names()
+    v = Vocab()
+    name = names.new(draw, ("generator", "engine", "motor_drive", "laser", "pump"))
+    aliases = list(dict.fromkeys(_pick(draw, ("m", "man", "gen")) for _ in range(_count(draw, 2))))
+    v.manuals = [M.Manual(alias=a, path=f"manuals/{a}.md", file=f"manuals/{a}.md")
+                 for a in aliases]
+    v.states = [_state_var(draw, names, v) for _ in range(1 + _count(draw, 2))]
+    bound: set[str] = set()
+    v.controls = [_control(draw, names, v, bound) for _ in range(1 + _count(draw, 2))]
+    # Each kind of item is present in about half the examples: small specs, every mix.
+    on = dict(zip(("actions", "autos", "modes", "procedures", "safety", "parameters", "rules",
+                   "relations", "tests"), _flags(draw, 9), strict=True))
+    actions = [_action_rule(draw, v) for _ in range(on["actions"] + _count(draw, 1))]
+    autos = _autos(draw, names, v) if on["autos"] else []
+    modes, fsms = _modes_and_fsm(draw, names, v) if on["modes"] else ([], [])
+    procedures = _procedures(draw, names, v) if on["procedures"] else []
+    safety = [M.SafetyClause(
+        name=names.new(draw, ("battery_stays_on", "no_input_during_estop")),
+        trigger=_state_condition(draw, v),
+        forbid=tuple(_pattern(draw, v) for _ in range(1 + bool(_int(draw, 0, 1)))),
+        provenance=_provenance(draw, v)) for _ in range(on["safety"] + _count(draw, 1))]
+    parameters = _parameters(draw, names, v) if on["parameters"] else []
+    rules = [_rule(draw, names, v) for _ in range(on["rules"] * (1 + _count(draw, 2)))]
+    nodes = ([c.name for c in v.controls] + [s.name for s in v.states] + v.modes
+             + [p.name for p in procedures] + [p.name for p in parameters])
+    relations = [M.Relation(source=_pick(draw, nodes), relation=_pick(draw, M.RELATIONS),
+                            target=_pick(draw, nodes), provenance=_provenance(draw, v))
+                 for _ in range(on["relations"] * (1 + _count(draw, 1)))]
+    checks = [r.name for r in rules] + [s.name for s in safety] + [f.name for f in fsms]
+    tests = [_test(draw, names, v, [p.name for p in procedures], checks)
+             for _ in range(on["tests"] * (1 + _count(draw, 1)))]
+    title = draw(strings) if bool(_int(draw, 0, 1)) else None
+    return M.Device(
+        name=name, title=title, manuals=tuple(v.manuals), states=tuple(v.states),
+        controls=tuple(v.controls), actions=tuple(actions), autos=tuple(autos),
+        modes=tuple(modes), fsms=tuple(fsms), procedures=tuple(procedures),
+        safety=tuple(safety), parameters=tuple(parameters), relations=tuple(relations),
+        rules=tuple(rules), tests=tuple(tests),
+    )
+
+
+@st.composite
+def specs(draw: Draw, max_devices: int = 2) -> M.Spec:
+    """One or more devices with distinct names (one, mostly)."""
+    names = _Names()
+    count = 1 + (_int(draw, 0, 3) == 0) * (max_devices - 1)
+    return M.Spec(devices=tuple(draw(devices(names=names)) for _ in range(count)))
+
+
+# ------------------------------------------------------------------ spec text with noise
+
+COMMENT_MARK = "#~"  # generated comments start with it; generated strings never contain `~`
+_TOKEN = re.compile(r'"(?:[^"\\\n]|\\.)*"|[^\s"]+')
+_RAW_RULE = re.compile(r"^(\s*rule \w+ = )([^@#\n]*?)(\s+@.*)?$")
+
+
+def _segments(text: str) -> list[tuple[str, str, bool]]:
+    """Split canonical text into (whitespace before, segment, is raw formula); a raw LTLf
+    formula stays one segment (its spaces are part of the rule's text)."""
+    out: list[tuple[str, str, bool]] = []
+    for line in text.split("\n"):
+        indent = "\n" + line[: len(line) - len(line.lstrip())]
+        m = _RAW_RULE.match(line)
+        parts = ([(t, False) for t in _TOKEN.findall(m.group(1))] + [(m.group(2), True)]
+                 + [(t, False) for t in _TOKEN.findall(m.group(3) or "")]) if m else [
+            (t, False) for t in _TOKEN.findall(line)]
+        for i, (seg, raw) in enumerate(parts):
+            out.append((indent if i == 0 else " ", seg, raw))
+    return out
+
+
+def noisy_text(text: str, rnd: random.Random, comments: bool = True) -> str:
+    """The same spec with random whitespace, line breaks, blank lines and (if `comments`)
+    own-line and trailing comments between its tokens. How much is changed is itself random,
+    from (almost) the canonical layout to one token per line. Raw formulas keep their line
+    end."""
+    seps = [" ", " ", "  ", "\t", "\n", "\n  ", "\n\n", "\n\n\n    "]
+    noise, talk = rnd.random(), rnd.random() * 0.15 if comments else 0.0
+    out: list[str] = []
+    counter = 0
+
+    def comment() -> str:
+        nonlocal counter
+        counter += 1
+        return f"{COMMENT_MARK} c{counter}" + rnd.choice(("", " note", ' "q" # x'))
+
+    prev_raw = False
+    for i, (orig, seg, raw) in enumerate(_segments(text)):
+        if i:
+            sep = rnd.choice(seps) if rnd.random() < noise else orig
+            if rnd.random() < talk:
+                sep = rnd.choice((f"  {comment()}\n", f"\n{comment()}\n  ",
+                                  f"\n\n  {comment()}\n\n"))
+            if prev_raw and "\n" not in sep and not seg.startswith("@"):
+                sep = "\n"
+            out.append(sep)
+        elif rnd.random() < talk * 3:
+            out.append(f"{comment()}\n")
+        out.append(seg)
+        prev_raw = raw
+    if rnd.random() < talk * 3:
+        out.append(f"  {comment()}")
+    return "".join(out) + "\n"
+
+
+@st.composite
+def spec_texts(draw: Draw, comments: bool = True) -> tuple[M.Spec, str]:
+    """(IR, spec text): the canonical text of random devices, laid out at random."""
+    spec = draw(specs())
+    rnd = random.Random(draw(st.integers(0, 2**32 - 1)))  # one draw, not one per separator
+    return spec, noisy_text(format_spec(spec), rnd, comments)
+
+
+# ------------------------------------------------------------------ outside documents
+
+_ident = st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,8}", fullmatch=True)
+_scalars = st.one_of(st.booleans(), st.floats(allow_nan=False, allow_infinity=False),
+                     st.text(max_size=8))
+_state_maps = st.dictionaries(_ident, _scalars, max_size=4)
+
+
+@st.composite
+def plan_steps(draw: Draw, device: M.Device | None = None) -> P.PlanStep:
+    targets = st.sampled_from([c.name for c in device.controls]) if device else _ident
+    action = _pick(draw, ("move_to", "press", "toggle", "rotate", "verify", "wait"))
+    if action in ("move_to", "press"):
+        return P.PlanStep(action=action, target=draw(targets))
+    if action == "toggle":
+        return P.PlanStep(action=action, target=draw(targets), value=draw(_ident))
+    if action == "rotate":
+        value = draw(st.one_of(_ident, st.floats(-1e6, 1e6, allow_nan=False)))
+        return P.PlanStep(action=action, target=draw(targets), value=value,
+                          unit=draw(st.none() | st.sampled_from(UNITS)))
+    if action == "verify":
+        cond = X.to_text(draw(conditions(device))) if device else draw(st.text(min_size=1))
+        return P.PlanStep(action=action, condition=cond)
+    return P.PlanStep(action=action, seconds=draw(st.floats(0, 1e5, allow_nan=False)))
+
+
+@st.composite
+def plans(draw: Draw, device: M.Device | None = None) -> P.Plan:
+    """A plan.json document; over `device`'s controls and conditions when given."""
+    return P.Plan(device=device.name if device else draw(_ident),
+                  initial_state=draw(_state_maps),
+                  steps=draw(st.lists(plan_steps(device), max_size=6)))
+
+
+@st.composite
+def tasks(draw: Draw) -> P.Task:
+    goal = draw(st.one_of(_state_maps, st.text(min_size=1, max_size=20)))
+    return P.Task(device=draw(_ident), initial_state=draw(_state_maps), goal=goal)
+
+
+device_states = st.builds(P.DeviceState, state=_state_maps)
+_confidence = st.floats(0, 1)
+device_memories = st.builds(
+    P.DeviceMemory,
+    device=st.none() | _ident, mode=st.none() | _ident, control_states=_state_maps,
+    parameters=_state_maps, last_action=st.none() | st.text(max_size=12),
+    verification_status=st.none() | st.dictionaries(_ident, st.booleans(), max_size=3)
+    | st.text(max_size=8),
+    confidence=_confidence | st.dictionaries(_ident, _confidence, max_size=3),
+    timestamp=st.none() | st.floats(0, 2e9) | st.dictionaries(_ident, st.floats(0, 2e9),
+                                                              max_size=3),
+    now=st.none() | st.floats(0, 2e9),
+)
+sources = st.builds(P.Source, file=st.text(min_size=1, max_size=20),
+                    lines=st.tuples(st.integers(1, 500), st.integers(1, 500)).map(sorted)
+                    .map(tuple), quote=st.none() | st.text(max_size=20))
+violations = st.builds(
+    P.Violation, kind=st.sampled_from(("ltl", "safety", "fsm", "precondition", "parameter",
+                                       "verify")),
+    rule=_ident, step=st.integers(1, 50), message=st.text(max_size=30),
+    state_before=st.dictionaries(_ident, st.none() | _scalars, max_size=4),
+    formula=st.none() | st.text(max_size=20), source=st.none() | sources,
+)
+
+
+@st.composite
+def check_reports(draw: Draw) -> P.CheckReport:
+    """A report as `check --format json` writes it: violations sorted by step; an accepted
+    verdict has none."""
+    verdict = _pick(draw, ("accepted", "rejected"))
+    found = draw(st.lists(violations, max_size=4)) if verdict == "rejected" else []
+    return P.CheckReport(verdict=verdict, device=draw(_ident),
+                         violations=sorted(found, key=lambda v: v.step))

@@ -1,0 +1,240 @@
+"""LTLf concrete syntax (DESIGN.md §5): precedence, atoms, spans, errors, round trips."""
+
+from __future__ import annotations
+
+import pickle
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from macoplanner.compiler.ltlf import ast
+from macoplanner.compiler.ltlf.ast import (
+    Always,
+    And,
+    Atom,
+    Bottom,
+    Eventually,
+    Historically,
+    Iff,
+    Implies,
+    Next,
+    Not,
+    Once,
+    Or,
+    Release,
+    Since,
+    Span,
+    Top,
+    Until,
+    WeakNext,
+    WeakUntil,
+    Yesterday,
+    atoms,
+    to_text,
+)
+from macoplanner.compiler.ltlf.parser import LtlfSyntaxError, parse_formula
+from test_ltlf_strategies import atom_texts, formulas, rich_leaves
+
+a, b, c = Atom("a"), Atom("b"), Atom("c")
+
+
+@pytest.mark.parametrize(("text", "expected"), [
+    ("true", Top()),
+    ("false", Bottom()),
+    ("a", a),
+    ("!a", Not(a)),
+    ("X a", Next(a)),
+    ("WX a", WeakNext(a)),
+    ("F a", Eventually(a)),
+    ("G a", Always(a)),
+    ("Y a", Yesterday(a)),
+    ("O a", Once(a)),
+    ("H a", Historically(a)),
+    ("a U b", Until(a, b)),
+    ("a R b", Release(a, b)),
+    ("a W b", WeakUntil(a, b)),
+    ("a S b", Since(a, b)),
+    ("a & b", And(a, b)),
+    ("a | b", Or(a, b)),
+    ("a -> b", Implies(a, b)),
+    ("a <-> b", Iff(a, b)),
+    # precedence: unary > U R W S > & > | > -> > <->
+    ("!a U b", Until(Not(a), b)),
+    ("X a & b", And(Next(a), b)),
+    ("a U b & c", And(Until(a, b), c)),
+    ("a & b U c", And(a, Until(b, c))),
+    ("a | b & c", Or(a, And(b, c))),
+    ("a -> b | c", Implies(a, Or(b, c))),
+    ("a <-> b -> c", Iff(a, Implies(b, c))),
+    ("G a -> F b", Implies(Always(a), Eventually(b))),
+    # associativity: U R W S and -> to the right; & | <-> to the left
+    ("a U b U c", Until(a, Until(b, c))),
+    ("a U b R c", Until(a, Release(b, c))),
+    ("a S b W c", Since(a, WeakUntil(b, c))),
+    ("a -> b -> c", Implies(a, Implies(b, c))),
+    ("a & b & c", And(And(a, b), c)),
+    ("a | b | c", Or(Or(a, b), c)),
+    ("a <-> b <-> c", Iff(Iff(a, b), c)),
+    ("(a U b) U c", Until(Until(a, b), c)),
+    ("G F a", Always(Eventually(a))),
+    ("!!a", Not(Not(a))),
+    ("WX !a", WeakNext(Not(a))),
+    ("a W X b", WeakUntil(a, Next(b))),
+    # keywords inside identifiers are identifiers
+    ("Xa", Atom("Xa")),
+    ("WXa & Fb", And(Atom("WXa"), Atom("Fb"))),
+    ("true_x", Atom("true_x")),
+    ("Gate", Atom("Gate")),
+])
+def test_parse(text: str, expected: ast.Formula) -> None:
+    assert parse_formula(text) == expected
+
+
+@pytest.mark.parametrize(("text", "atom"), [
+    ("press(OFF_BUTTON)", "press(OFF_BUTTON)"),
+    ("toggle( DIRECTION ,REV )", "toggle(DIRECTION, REV)"),
+    ("rotate(SPEED_KNOB, 20 Hz)", "rotate(SPEED_KNOB, 20 Hz)"),
+    ("press(*)", "press(*)"),
+    ("load==OFF", "load == OFF"),
+    ("temp_c<20", "temp_c < 20"),
+    ("unloaded_run_s >=  5 min", "unloaded_run_s >= 5 min"),
+    ("x != -2.5", "x != -2.5"),
+    ("x<-2", "x < -2"),
+    ("voltage_ok == true", "voltage_ok == true"),
+    ("300 s <= t", "300 s <= t"),
+    ("x == 1.50", "x == 1.50"),
+    ("x > 1e3", "x > 1e3"),
+])
+def test_atoms_have_canonical_text(text: str, atom: str) -> None:
+    assert parse_formula(text) == Atom(atom)
+
+
+def test_comparison_binds_tighter_than_logic() -> None:
+    f = parse_formula("G(press(OFF_BUTTON) -> load == OFF & !x == 1)")
+    assert f == Always(Implies(Atom("press(OFF_BUTTON)"),
+                               And(Atom("load == OFF"), Not(Atom("x == 1")))))
+    assert atoms(f) == {"press(OFF_BUTTON)", "load == OFF", "x == 1"}
+
+
+def test_spans_and_offsets() -> None:
+    f = parse_formula("G(a -> X bb)")
+    assert f.span == Span(1, 1, 1, 13)
+    imp = f.a
+    assert imp.span == Span(1, 2, 1, 13)
+    assert imp.b.span == Span(1, 8, 1, 12)
+    assert imp.b.a.span == Span(1, 10, 1, 12)
+    g = parse_formula("G(a -> X bb)", line=7, column=20)
+    assert g == f
+    assert g.span == Span(7, 20, 7, 32)
+    assert g.a.b.a.span == Span(7, 29, 7, 31)
+    # later lines keep their own columns
+    h = parse_formula("a &\n  b", line=3, column=5)
+    assert h.b.span == Span(4, 3, 4, 4)
+
+
+def test_spans_do_not_affect_equality_or_hash() -> None:
+    x, y = Atom("p", span=Span(1, 1, 1, 2)), Atom("p", span=Span(9, 9, 9, 10))
+    assert x == y and hash(x) == hash(y)
+    assert {And(x, y): 1}[And(y, x)] == 1
+    assert pickle.loads(pickle.dumps(Until(x, y))) == Until(x, y)
+
+
+@pytest.mark.parametrize(("text", "col", "expected_word"), [
+    ("", 1, "an atom"),
+    ("a &", 4, "an atom"),
+    ("(a", 3, "')'"),
+    ("a )", 3, "end of formula"),
+    ("a b", 3, "an operator"),
+    ("x == X", 6, "an atom"),
+    ("press()", 7, "an atom"),
+    ("f(a,)", 5, "'*'"),
+    ("5", 2, "a comparison operator"),
+    ("a % b", 3, "an operator"),
+    ("G", 2, "a unary operator"),
+    ("a U", 4, "'('"),
+])
+def test_errors_point_at_the_problem(text: str, col: int, expected_word: str) -> None:
+    with pytest.raises(LtlfSyntaxError) as info:
+        parse_formula(text)
+    e = info.value
+    assert (e.line, e.column) == (1, col)
+    assert e.end_column > e.column
+    assert expected_word in e.expected
+    assert e.help is not None and e.help.startswith("expected ")
+
+
+def test_error_positions_follow_the_enclosing_file() -> None:
+    with pytest.raises(LtlfSyntaxError) as info:
+        parse_formula("a & (b | )", line=12, column=30)
+    e = info.value
+    assert (e.line, e.column, e.end_line, e.end_column) == (12, 39, 12, 40)
+    assert e.message == "unexpected ')'"
+
+
+def test_reserved_words_are_not_atoms() -> None:
+    for kw in ("X", "WX", "F", "G", "U", "R", "W", "Y", "O", "H", "S"):
+        with pytest.raises(LtlfSyntaxError):
+            parse_formula(f"load == {kw}")
+        with pytest.raises(LtlfSyntaxError):
+            parse_formula(f"press({kw})")
+
+
+def test_too_deep_is_a_syntax_error() -> None:
+    with pytest.raises(LtlfSyntaxError, match="nested too deeply"):
+        parse_formula("X " * 5000 + "a")
+    assert ast.depth(parse_formula("X " * 300 + "a")) == 300
+
+
+def test_grammar_is_loaded_once_and_parsing_is_fast() -> None:
+    import time
+
+    parse_formula("a")
+    t = time.perf_counter()
+    for i in range(300):
+        parse_formula(f"G(press(B{i}) -> load == OFF & X (a U b))")
+    assert time.perf_counter() - t < 3.0
+
+
+@given(formulas(leaves=rich_leaves))
+def test_to_text_round_trips(f: ast.Formula) -> None:
+    text = to_text(f)
+    assert parse_formula(text) == f
+    assert to_text(parse_formula(text)) == text
+
+
+@given(atom_texts)
+def test_atom_text_is_canonical(text: str) -> None:
+    f = parse_formula(text)
+    assert f == Atom(text)
+
+
+_FORMULA_CHARS = "abXWFGURYOHS!&|-><=()*, 0123456789.truefalse_\n\t\"'#%é\x00"
+
+
+@given(st.one_of(st.text(alphabet=_FORMULA_CHARS, max_size=40), st.text(max_size=40)))
+def test_parser_raises_only_syntax_errors(text: str) -> None:
+    try:
+        f = parse_formula(text)
+    except LtlfSyntaxError as e:
+        assert e.line >= 1 and e.column >= 1
+        assert (e.end_line, e.end_column) >= (e.line, e.column)
+        assert isinstance(e.expected, list)
+    else:
+        assert parse_formula(to_text(f)) == f
+
+
+@given(formulas(max_depth=4, leaves=rich_leaves), st.integers(1, 50), st.integers(1, 80))
+def test_offsets_shift_spans_only(f: ast.Formula, line: int, column: int) -> None:
+    text = to_text(f)
+    g = parse_formula(text, line=line, column=column)
+    assert g == f
+    assert g.span is not None and g.span.line == line and g.span.column >= column
+
+
+def test_subformulas_post_order() -> None:
+    f = parse_formula("a U (b & a)")
+    subs = list(ast.subformulas(f))
+    assert subs[-1] == f
+    assert subs.index(Atom("a")) < subs.index(And(b, a))
+    assert len(subs) == len(set(subs)) == 4
