@@ -7,15 +7,21 @@ variable against one of its values, a number against a quantity in its unit, an 
 ON/OFF), bound controls take their variable's domain, the modes of an FSM are mutually
 exclusive (each fixes a different value of one enum variable), auto transitions cannot cycle
 (they only set variables no auto condition reads, to constants), procedure branches and
-`run`s name existing steps and procedures. What it does not promise: that its spec tests
-pass, that provenance quotes are really in a manual, or that rules are consistent.
+`run`s name existing steps and procedures, and with the manuals of `manual_texts` every
+quote is where it is cited. What it does not promise: that its spec tests pass, or that its
+rules are consistent or satisfiable.
 
-Sizes stay small (a few items of each kind) so that 10,000 examples run in seconds.
+Geometry sizes, durations and tolerances are positive, literal values of a knob lie in its
+range, read-only controls are never operated, `$seconds` / `$value` only feed variables in
+the matching unit. Specs stay small: each kind of item is in about half the examples, one or
+two of it.
 
 - `devices()`, `specs()`: IR (no spans). `spec_texts()`: canonical text with random layout
   noise, own-line and trailing comments and blank lines (`noisy_text` on any canonical text).
 - `conditions(device)`, `patterns(device)`, `primitives(device)`, `ltl_formulas(device)`.
-- `plans(device=None)`, `tasks()`, `device_states()`, `device_memories()`, `check_reports()`.
+- `plans(device=None)`, `tasks()`, `check_reports()`; `device_states`, `device_memories`.
+- `manual_texts(device)`: manual files holding every quote where it is cited.
+- `examples(limit)`: the example count for a costly property.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from hypothesis import settings
 from hypothesis import strategies as st
 
 from macoplanner.compiler.fmt.printer import format_spec
@@ -35,6 +42,16 @@ from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema import plan as P
 
 Draw = Callable[[st.SearchStrategy[Any]], Any]
+
+
+def examples(limit: int) -> int:
+    """How many examples a costly property runs: the profile's count, but at most `limit`.
+
+    Hypothesis costs ~50 µs a draw and a generated spec takes ~150 draws plus two parses, so
+    the CI profile's 10,000 would take minutes per spec-level property; such properties take
+    a fixed share of it instead (the cheap ones run the full count).
+    """
+    return min(settings.default.max_examples, limit)
 
 
 def _keywords() -> frozenset[str]:
@@ -61,6 +78,7 @@ _TRICKY = ("", "plain", 'say "hi"', "back\\slash", "tab\there", "two\nlines", "#
 strings = st.sampled_from(_TRICKY) | st.text(_TEXT_ALPHABET, max_size=8)
 # One draw per number: integers and two-decimal fractions, negative ones included.
 numbers = st.integers(-20_000, 100_000).map(lambda i: i / 100 if i % 4 else float(i // 400))
+positive_numbers = st.integers(1, 100_000).map(lambda i: i / 100 if i % 4 else float(i // 4 + 1))
 UNITS = ("s", "Hz", "mW", "V", "%", "mm")
 _LOWER = ("engine", "load", "temp", "speed", "power", "fault", "ready", "door", "run_s", "trip")
 _UPPER = ("BTN", "SWITCH", "KNOB", "LED", "ESTOP", "SELECT", "KEY_SW", "DISPLAY", "SENSOR")
@@ -101,8 +119,9 @@ def _count(draw: Draw, most: int) -> int:
     return most - (top - _int(draw, 0, top)).bit_length()  # draw 0 (shrunk) -> 0
 
 
-def quantities(unit: str | None = None) -> st.SearchStrategy[X.Quantity]:
-    return numbers.map(lambda v: X.Quantity(value=v, unit=unit))
+def quantities(unit: str | None = None, positive: bool = False) -> st.SearchStrategy[X.Quantity]:
+    return (positive_numbers if positive else numbers).map(lambda v: X.Quantity(value=v,
+                                                                                 unit=unit))
 
 
 def _interval(draw: Draw) -> tuple[float, float]:
@@ -143,13 +162,14 @@ class Vocab:
     manuals: list[M.Manual] = field(default_factory=list)
 
     def controls_of(self, *kinds: str) -> list[M.Control]:
-        return [c for c in self.controls if c.kind in kinds]
+        """The operable controls of these kinds (read-only ones are never operated)."""
+        return [c for c in self.controls if c.kind in kinds and not c.readonly]
 
     def positional(self) -> list[M.Control]:
-        return [c for c in self.controls if c.positions]
+        return [c for c in self.controls if c.positions and not c.readonly]
 
     def knobs(self) -> list[M.Control]:
-        return [c for c in self.controls if c.range is not None]
+        return [c for c in self.controls if c.range is not None and not c.readonly]
 
 
 def vocab_of(device: M.Device) -> Vocab:
@@ -270,7 +290,7 @@ def _pattern(draw: Draw, v: Vocab, wildcards: bool = True) -> X.Pattern:
         value = _pick(draw, [X.Wildcard()] + [X.Ref(name=p) for p in c.positions])
         return X.Pattern(primitive="toggle", target=X.TargetName(name=c.name), value=value)
     c = _pick(draw, knobs)
-    value = X.Wildcard() if wild else draw(quantities(c.unit))
+    value = X.Wildcard() if wild else X.Quantity(value=_within(draw, c.range), unit=c.unit)
     return X.Pattern(primitive="rotate", target=X.TargetName(name=c.name), value=value)
 
 
@@ -288,7 +308,7 @@ def _primitive(draw: Draw, v: Vocab) -> M.ActionCall:
         return M.ActionCall(primitive="verify", condition=_state_condition(draw, v, depth=0))
     if kind == "wait":
         return M.ActionCall(primitive="wait",
-                            seconds=draw(quantities(_pick(draw, ("s", "min")))))
+                            seconds=draw(quantities(_pick(draw, ("s", "min")), positive=True)))
     if kind == "move_to":
         return M.ActionCall(primitive="move_to", target=_pick(draw, v.controls).name)
     if kind == "press":
@@ -316,13 +336,24 @@ def _effect(draw: Draw, v: Vocab, s: M.StateVar, pattern: X.Pattern | None,
         shape = _int(draw, 0, 5)
         if s.type == "number" and shape == 1:
             op = _pick(draw, ("+=", "-="))
-        elif (s.type == "number" and shape == 2 and pattern is not None
-              and pattern.primitive in ("rotate", "wait")):
+        elif shape == 2 and pattern is not None and _param_fits(v, s, pattern):
             op = "+=" if pattern.primitive == "wait" else "="
             value = X.ParamRef(name="$seconds" if pattern.primitive == "wait" else "$value")
         if shape >= 4:
             when = _state_condition(draw, v, depth=0)
     return M.Effect(var=s.name, op=op, value=value, when=when, provenance=_provenance(draw, v))
+
+
+def _param_fits(v: Vocab, s: M.StateVar, pattern: X.Pattern) -> bool:
+    """`$seconds` (a wait) fits a variable in s, `$value` one in the rotated knob's unit."""
+    if s.type != "number":
+        return False
+    if pattern.primitive == "wait":
+        return s.unit == "s"
+    if pattern.primitive == "rotate" and isinstance(pattern.target, X.TargetName):
+        knob = next(c for c in v.controls if c.name == pattern.target.name)
+        return knob.unit == s.unit
+    return False
 
 
 def _action_rule(draw: Draw, v: Vocab) -> M.ActionRule:
@@ -356,14 +387,19 @@ def _state_var(draw: Draw, names: _Names, v: Vocab) -> M.StateVar:
     return s.model_copy(update={"default": default, "provenance": _provenance(draw, v)})
 
 
-def _geometry(draw: Draw) -> M.Geometry:
+_SIZES = st.integers(1, 20_000).map(lambda i: i / 100)  # up to 200: controls never overlap
+
+
+def _geometry(draw: Draw, index: int) -> M.Geometry:
+    """Control `index` sits in its own 500-wide column, so no two controls overlap."""
     at, size, square, shape, color, stroke, travel, force, rotation, units = _flags(draw, 10)
     g: dict[str, Any] = {}
     if at:
-        g["at"], g["at_unit"] = (draw(numbers), draw(numbers)), "mm" if units else None
+        g["at"] = (500 * index + draw(_SIZES), draw(numbers))
+        g["at_unit"] = "mm" if units else None
     if size:
-        w = draw(numbers)
-        g["size"] = (w, w if square else draw(numbers))
+        w = draw(_SIZES)
+        g["size"] = (w, w if square else draw(_SIZES))
         g["size_unit"] = "mm" if units else None
     if shape:
         g["shape"] = _pick(draw, _SHAPES)
@@ -372,7 +408,7 @@ def _geometry(draw: Draw) -> M.Geometry:
     for key, unit, present in (("stroke", "mm", stroke), ("travel", "mm", travel),
                                ("force", "N", force)):
         if present:
-            g[key] = X.Quantity(value=draw(numbers), unit=unit if units else None)
+            g[key] = X.Quantity(value=draw(positive_numbers), unit=unit if units else None)
     if rotation:
         g["rotation"], g["rotation_unit"] = _interval(draw), "deg" if units else None
     return M.Geometry(**g) if bool(_int(draw, 0, 1)) else M.Geometry()
@@ -404,16 +440,16 @@ def _control(draw: Draw, names: _Names, v: Vocab, bound: set[str]) -> M.Control:
             bound.add(s.name)
         else:
             kw["range"], kw["unit"] = _interval(draw), _pick(draw, (None,) + UNITS)
-    elif kind == "led" and bind:
+    elif kind == "led":
         kw["lit"] = _state_condition(draw, v, modes=False, controls=False)
-    elif kind in ("display", "sensor") and bind and v.states:
+    elif kind == "display" or (kind == "sensor" and bind):
         kw["shows"] = _pick(draw, v.states).name
     if label:
         kw["label"] = draw(strings)
     if aliases:
         kw["aliases"] = tuple(draw(strings) for _ in range(1 + bool(_int(draw, 0, 1))))
     kw["readonly"] = readonly and kind in ("sensor", "switch")
-    return M.Control(name=name, kind=kind, geometry=_geometry(draw),
+    return M.Control(name=name, kind=kind, geometry=_geometry(draw, len(v.controls)),
                      provenance=_provenance(draw, v), **kw)
 
 
@@ -460,7 +496,7 @@ def _modes_and_fsm(draw: Draw, names: _Names, v: Vocab) -> tuple[list[M.Mode], l
         guard=_state_condition(draw, v, depth=0) if bool(_int(draw, 0, 1)) else None,
         provenance=_provenance(draw, v),
     ) for _ in range(_count(draw, 3)))
-    initial = _pick(draw, v.modes) if bool(_int(draw, 0, 1)) else None
+    initial = _pick(draw, v.modes)
     fsm = M.Fsm(name=names.new(draw, ("modes", "safety_fsm")), initial=initial,
                 transitions=transitions, provenance=_provenance(draw, v))
     return modes, [fsm]
@@ -486,7 +522,7 @@ def _step(draw: Draw, v: Vocab, i: int, n: int, others: Sequence[str]) -> M.Proc
                               branch=_branch(draw, n, others))
     if retry and bool(_int(draw, 0, 1)):
         kw["retry"] = _int(draw, 0, 3)
-        kw["retry_every"] = draw(quantities("s")) if every else None
+        kw["retry_every"] = draw(quantities("s", positive=True)) if every else None
     return M.ProcStep(index=i, action=_primitive(draw, v), provenance=_provenance(draw, v), **kw)
 
 
@@ -522,7 +558,8 @@ def _parameters(draw: Draw, names: _Names, v: Vocab) -> list[M.Parameter]:
             name=names.new(draw, ("setpoint", "cooldown", "speed_sp", "power_sp")),
             unit=unit, interval=iv,
             nominal=X.Quantity(value=_within(draw, iv), unit=unit) if nominal else None,
-            tolerance=draw(quantities(unit)) if tolerance else None, applies_to=applies_to,
+            tolerance=draw(quantities(unit, positive=True)) if tolerance else None,
+            applies_to=applies_to,
             cue=draw(strings) if cue else None, provenance=_provenance(draw, v)))
     return out
 
@@ -581,22 +618,26 @@ def _rule(draw: Draw, names: _Names, v: Vocab) -> M.Rule:
                   provenance=_provenance(draw, v))
 
 
-def _test(draw: Draw, names: _Names, v: Vocab, procedures: Sequence[str],
+def _test(draw: Draw, names: _Names, v: Vocab, procedures: dict[str, int],
           checks: Sequence[str]) -> M.SpecTest:
+    """A test over `steps` or `run` of a procedure (`procedures`: name -> step count); its
+    expected violations name declared checks at existing steps."""
     given = {}
     for _ in range(_count(draw, 2)):
         s = _pick(draw, v.states)
         given[s.name] = _value_of(draw, s)
     kw: dict[str, Any] = {}
     if procedures and _int(draw, 0, 2) == 0:
-        kw["run"] = _pick(draw, procedures)
+        kw["run"] = _pick(draw, list(procedures))
+        length = procedures[kw["run"]]
     else:
         kw["steps"] = tuple(_primitive(draw, v) for _ in range(_count(draw, 3)))
+        length = len(kw["steps"])
     expect = _pick(draw, ("accepted", "rejected"))
     expected: tuple[M.ExpectedViolation, ...] = ()
-    if expect == "rejected" and checks:
+    if expect == "rejected" and checks and length:
         expected = tuple(M.ExpectedViolation(rule=_pick(draw, checks),
-                                             step=_int(draw, 1, 4))
+                                             step=_int(draw, 1, length))
                          for _ in range(_count(draw, 2)))
     return M.SpecTest(name=names.new(draw, ("stop_ok", "rejects", "tg03")), given=given,
                       expect=expect, expected=expected, **kw)
@@ -616,7 +657,8 @@ def devices(draw: Draw, names: _Names | None = None) -> M.Device:
                  for a in aliases]
     v.states = [_state_var(draw, names, v) for _ in range(1 + _count(draw, 2))]
     bound: set[str] = set()
-    v.controls = [_control(draw, names, v, bound) for _ in range(1 + _count(draw, 2))]
+    for _ in range(1 + _count(draw, 2)):
+        v.controls.append(_control(draw, names, v, bound))
     # Each kind of item is present in about half the examples: small specs, every mix.
     on = dict(zip(("actions", "autos", "modes", "procedures", "safety", "parameters", "rules",
                    "relations", "tests"), _flags(draw, 9), strict=True))
@@ -637,7 +679,7 @@ def devices(draw: Draw, names: _Names | None = None) -> M.Device:
                             target=_pick(draw, nodes), provenance=_provenance(draw, v))
                  for _ in range(on["relations"] * (1 + _count(draw, 1)))]
     checks = [r.name for r in rules] + [s.name for s in safety] + [f.name for f in fsms]
-    tests = [_test(draw, names, v, [p.name for p in procedures], checks)
+    tests = [_test(draw, names, v, {p.name: len(p.steps) for p in procedures}, checks)
              for _ in range(on["tests"] * (1 + _count(draw, 1)))]
     title = draw(strings) if bool(_int(draw, 0, 1)) else None
     return M.Device(
@@ -655,6 +697,37 @@ def specs(draw: Draw, max_devices: int = 2) -> M.Spec:
     names = _Names()
     count = 1 + (_int(draw, 0, 3) == 0) * (max_devices - 1)
     return M.Spec(devices=tuple(draw(devices(names=names)) for _ in range(count)))
+
+
+def _provenances(obj: Any) -> list[M.Provenance]:
+    if isinstance(obj, M.Provenance):
+        return [obj]
+    if isinstance(obj, tuple | list):
+        return [p for v in obj for p in _provenances(v)]
+    if isinstance(obj, M.Item | M.Spec | M.Guard):
+        return [p for name in type(obj).model_fields for p in _provenances(getattr(obj, name))]
+    return []
+
+
+def manual_texts(spec: M.Spec | M.Device) -> dict[str, str]:
+    """Manual files (path -> text) in which every quote of the spec is where it is cited,
+    so generated devices pass the provenance checks too (devices may share a manual)."""
+    devices = spec.devices if isinstance(spec, M.Spec) else (spec,)
+    cited: dict[str, dict[int, list[str]]] = {}
+    length: dict[str, int] = {}
+    for device in devices:
+        by_alias = {m.alias: m.path for m in device.manuals}
+        for path in by_alias.values():
+            cited.setdefault(path, {})
+            length.setdefault(path, 1)
+        for prov in _provenances(device):
+            path = by_alias[prov.manual]
+            length[path] = max(length[path], prov.lines[1])
+            if prov.quote:
+                cited[path].setdefault(prov.lines[0], []).append(" ".join(prov.quote.split()))
+    return {path: "".join(" ".join(lines.get(i, ["..."])) + "\n"
+                          for i in range(1, length[path] + 1))
+            for path, lines in cited.items()}
 
 
 # ------------------------------------------------------------------ spec text with noise
@@ -723,10 +796,15 @@ def spec_texts(draw: Draw, comments: bool = True) -> tuple[M.Spec, str]:
 
 # ------------------------------------------------------------------ outside documents
 
-_ident = st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,8}", fullmatch=True)
-_scalars = st.one_of(st.booleans(), st.floats(allow_nan=False, allow_infinity=False),
-                     st.text(max_size=8))
-_state_maps = st.dictionaries(_ident, _scalars, max_size=4)
+# Names and texts in documents: a pool (one draw) with sometimes arbitrary unicode; schema
+# and model care about types, not about what the names say.
+_NAME_POOL = ("generator", "LOAD_SWITCH", "OFF_BUTTON", "engine", "load", "temp_c", "x", "_",
+              "ÄÖÜ", "with space", "", "a\"b", "0")
+_ident = st.sampled_from(_NAME_POOL) | st.text(max_size=4)
+_texts = st.sampled_from(_TRICKY) | st.text(max_size=6)
+_floats = st.floats(allow_nan=False, allow_infinity=False)
+_scalars = st.one_of(st.booleans(), _floats, _texts)
+_state_maps = st.dictionaries(_ident, _scalars, max_size=3)
 
 
 @st.composite
@@ -742,7 +820,7 @@ def plan_steps(draw: Draw, device: M.Device | None = None) -> P.PlanStep:
         return P.PlanStep(action=action, target=draw(targets), value=value,
                           unit=draw(st.none() | st.sampled_from(UNITS)))
     if action == "verify":
-        cond = X.to_text(draw(conditions(device))) if device else draw(st.text(min_size=1))
+        cond = X.to_text(draw(conditions(device))) if device else draw(_texts)
         return P.PlanStep(action=action, condition=cond)
     return P.PlanStep(action=action, seconds=draw(st.floats(0, 1e5, allow_nan=False)))
 
@@ -752,12 +830,12 @@ def plans(draw: Draw, device: M.Device | None = None) -> P.Plan:
     """A plan.json document; over `device`'s controls and conditions when given."""
     return P.Plan(device=device.name if device else draw(_ident),
                   initial_state=draw(_state_maps),
-                  steps=draw(st.lists(plan_steps(device), max_size=6)))
+                  steps=draw(st.lists(plan_steps(device), max_size=4)))
 
 
 @st.composite
 def tasks(draw: Draw) -> P.Task:
-    goal = draw(st.one_of(_state_maps, st.text(min_size=1, max_size=20)))
+    goal = draw(st.one_of(_state_maps, _texts))
     return P.Task(device=draw(_ident), initial_state=draw(_state_maps), goal=goal)
 
 
@@ -766,23 +844,23 @@ _confidence = st.floats(0, 1)
 device_memories = st.builds(
     P.DeviceMemory,
     device=st.none() | _ident, mode=st.none() | _ident, control_states=_state_maps,
-    parameters=_state_maps, last_action=st.none() | st.text(max_size=12),
+    parameters=_state_maps, last_action=st.none() | _texts,
     verification_status=st.none() | st.dictionaries(_ident, st.booleans(), max_size=3)
-    | st.text(max_size=8),
+    | _texts,
     confidence=_confidence | st.dictionaries(_ident, _confidence, max_size=3),
     timestamp=st.none() | st.floats(0, 2e9) | st.dictionaries(_ident, st.floats(0, 2e9),
                                                               max_size=3),
     now=st.none() | st.floats(0, 2e9),
 )
-sources = st.builds(P.Source, file=st.text(min_size=1, max_size=20),
+sources = st.builds(P.Source, file=_texts,
                     lines=st.tuples(st.integers(1, 500), st.integers(1, 500)).map(sorted)
-                    .map(tuple), quote=st.none() | st.text(max_size=20))
+                    .map(tuple), quote=st.none() | _texts)
 violations = st.builds(
     P.Violation, kind=st.sampled_from(("ltl", "safety", "fsm", "precondition", "parameter",
                                        "verify")),
-    rule=_ident, step=st.integers(1, 50), message=st.text(max_size=30),
-    state_before=st.dictionaries(_ident, st.none() | _scalars, max_size=4),
-    formula=st.none() | st.text(max_size=20), source=st.none() | sources,
+    rule=_ident, step=st.integers(1, 50), message=_texts,
+    state_before=st.dictionaries(_ident, st.none() | _scalars, max_size=3),
+    formula=st.none() | _texts, source=st.none() | sources,
 )
 
 
@@ -791,6 +869,6 @@ def check_reports(draw: Draw) -> P.CheckReport:
     """A report as `check --format json` writes it: violations sorted by step; an accepted
     verdict has none."""
     verdict = _pick(draw, ("accepted", "rejected"))
-    found = draw(st.lists(violations, max_size=4)) if verdict == "rejected" else []
+    found = draw(st.lists(violations, max_size=3)) if verdict == "rejected" else []
     return P.CheckReport(verdict=verdict, device=draw(_ident),
                          violations=sorted(found, key=lambda v: v.step))

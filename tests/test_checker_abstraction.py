@@ -158,6 +158,19 @@ def test_unknown_verify_fails_closed() -> None:
     assert f.message.endswith("cannot be confirmed: voltage_ok (given as null) is unknown")
 
 
+def test_an_auto_that_may_fire_on_an_unknown_value_is_judged() -> None:
+    # found by test_unknown_values_fail_closed: if the unknown engine was CRANKING, rpm 3000
+    # makes crank_success fire and CRANKING → RUNNING_WITH_LOAD is not in engine_modes
+    r = run("engine", [step("move_to", "START_BTN")], {"load": "ON", "rpm": 3000},
+            {"engine": None})
+    assert not r.accepted
+    f = r.findings[0]
+    assert (f.kind, f.rule) == ("fsm", "engine_modes")
+    assert "cannot be ruled out: engine (given as null) is unknown" in f.message
+    assert run("engine", [step("move_to", "START_BTN")], {"load": "ON", "rpm": 0},
+               {"engine": None}).accepted
+
+
 def test_an_effect_can_make_an_unknown_value_known_again() -> None:
     r = run("generator", [step("toggle", "LOAD_SWITCH", "OFF"), step("press", "OFF_BUTTON")],
             {"engine": "RUNNING"}, {"load": None})

@@ -87,7 +87,7 @@ def test_engine_start_below_20C_with_preheat_is_accepted() -> None:
     third = r.rollout.steps[2]
     sym = r.linked.cd.symbols
     assert third.after_action[sym.slot_index["engine"]] == "CRANKING"
-    assert [r.linked.cd.autos[i].name for i, _ in third.autos] == ["crank_success"]
+    assert [r.linked.cd.autos[i].name for i, _, _ in third.autos] == ["crank_success"]
     assert third.after[sym.slot_index["engine"]] == "RUNNING"
 
 

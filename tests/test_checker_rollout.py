@@ -144,7 +144,7 @@ def test_autos_fire_to_a_fixpoint_in_spec_order(tmp_path: Path) -> None:
     cd = compile_text(tmp_path, TOY)
     r = run_compiled(cd, [step("press", "B")])
     st = r.rollout.steps[0]
-    assert [cd.autos[i].name for i, _ in st.autos] == ["step_up", "to_z"]
+    assert [cd.autos[i].name for i, _, _ in st.autos] == ["step_up", "to_z"]
     assert st.after[cd.symbols.slot_index["a"]] == "A2"
     # an eventuality still open at the end is reported at the last step
     assert ("ltl", "after_b", 1) in rules_at(r)

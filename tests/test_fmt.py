@@ -21,7 +21,7 @@ from macoplanner.grammar.loader import _merge, load_spec
 from macoplanner.grammar.parser import ParsedFile, parse_source
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema.compare import semantic_dump
-from strategies import COMMENT_MARK, spec_texts
+from strategies import COMMENT_MARK, examples, spec_texts
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "tests" / "specs" / "example.maco"
@@ -72,12 +72,7 @@ def _tokens(text: str) -> list[str]:
 # ------------------------------------------------------------------ the central property
 
 
-# A whole spec per example (generate, parse twice, format twice) costs ~10 ms, so this
-# property runs at most SPEC_EXAMPLES examples even under the 10,000-example CI profile.
-SPEC_EXAMPLES = min(settings.default.max_examples, 2_000)
-
-
-@settings(max_examples=SPEC_EXAMPLES,
+@settings(max_examples=examples(2_000),  # a spec, two parses, two formats: ~12 ms each
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(spec_texts())
 def test_fmt_keeps_meaning_and_comments_and_is_idempotent(case: tuple[M.Spec, str]) -> None:
@@ -155,7 +150,7 @@ def test_layout_is_normalized() -> None:
         "  state s: enum {A, B} = A @m:3\n"
         "  state n: number Hz [0.5, 10] = 7 Hz\n"
         "  mode M = s == A & s != B & n > 1 Hz\n"
-        "  rule r: invariant !s == A -> n < 2 Hz -> s == B\n"
+        "  rule r: invariant !(s == A) -> n < 2 Hz -> s == B\n"
         "}\n"
     )
 
@@ -231,7 +226,7 @@ def test_tests_get_an_explicit_expectation_and_canonical_clause_order() -> None:
 def test_procedure_and_action_items_keep_their_order() -> None:
     src = (
         "device d {\n"
-        '  procedure P "t" { step 1: press(B) post a @m:1  pre b  step 2: wait(1 s) }\n'
+        '  procedure P "t" { step 1: press(B) post a @m:1  precondition b  step 2: wait(1 s) }\n'
         "  action press(B) { set x = 1  requires y  set z = 2 }\n"
         "}\n"
     )
@@ -239,7 +234,7 @@ def test_procedure_and_action_items_keep_their_order() -> None:
         "device d {\n"
         '  procedure P "t" {\n'
         "    step 1: press(B) post a @m:1\n"
-        "    pre b\n"
+        "    precondition b\n"
         "    step 2: wait(1 s)\n"
         "  }\n"
         "  action press(B) {\n    set x = 1\n    requires y\n    set z = 2\n  }\n"
@@ -337,3 +332,25 @@ def test_syntax_errors_are_reported_not_formatted() -> None:
 def test_printing_the_ir_of_several_devices() -> None:
     spec = M.Spec(devices=(M.Device(name="a"), M.Device(name="b", title="B")))
     assert format_spec(spec) == 'device a {}\n\ndevice b {\n  title "B"\n}\n'
+
+
+def test_several_blocks_includes_and_comments_between_them() -> None:
+    src = (
+        "device a { include \"more.maco\"   # the rest\n"
+        "}   # end of a\n\n\n"
+        "# about b\n"
+        "device b\n"
+        "# between name and brace\n"
+        "{ title \"B\" }\n"
+    )
+    assert fmt(src) == (
+        "device a {\n"
+        '  include "more.maco"  # the rest\n'
+        "}  # end of a\n"
+        "\n"
+        "# about b\n"
+        "device b {\n"
+        "  # between name and brace\n"
+        '  title "B"\n'
+        "}\n"
+    )

@@ -113,3 +113,19 @@ def test_z3_witness_for_mixed_constraints() -> None:
     d = _one(SPECS / "lint" / "e022_uncovered_z3.maco", "E022")
     m = re.fullmatch(r"for example speed_hz = (\S+) Hz, target_hz = (\S+) Hz", d.help or "")
     assert m and m.group(1) == m.group(2)
+
+
+def test_names_resolve_across_included_files(tmp_path: Path) -> None:
+    """A device spread over files (include, or blocks in a folder) is checked as one."""
+    (tmp_path / "m.md").write_text("The load is off or on.\n")
+    (tmp_path / "main.maco").write_text(
+        'device d {\n  manual m "m.md"\n  include "more.maco"\n'
+        "  state load: enum {OFF, ON} = OFF @m:1\n}\n")
+    (tmp_path / "more.maco").write_text(
+        "device d {\n  control LOAD_SWITCH: switch {OFF, ON} { bind load } @m:1\n"
+        "  mode LOADED = LOAD_SWITCH == ON & lood == ON @m:1\n}\n")
+    result = load_spec([tmp_path / "main.maco"])
+    assert result.ok
+    (d,) = static_checks(result).diagnostics
+    assert (Path(d.file).name, d.code, d.line, d.column) == ("more.maco", "E010", 3, 37)
+    assert d.help == "did you mean 'load'?"

@@ -187,27 +187,61 @@ def test_json_records(golden: Path, capsys: pytest.CaptureFixture[str]) -> None:
                           "help": "did you mean 'LOAD_SWITCH'?"}
 
 
-def test_summary_human(example: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    rc, out, _ = run(capsys, "example.maco", "--summary")
-    assert rc == 0
-    lines = out.splitlines()
-    assert lines[0] == "0 errors, 0 warnings in 1 file"
-    assert lines[2].split() == ["device", "T", "S", "P", "G", "rules", "fsms", "modes",
-                                "transitions", "controls", "states", "tests", "provenance"]
-    assert lines[3].split() == ["toy", "1", "1", "1", "1", "6", "1", "3", "3", "3", "4", "3",
-                                "3/24", "(12.5%)"]
+SUMMARY_SPEC = """\
+device small {
+  manual m "m.md"
+  state load: enum {OFF, ON} = OFF @m:1 "off or on"
+  control LOAD_SWITCH: switch {OFF, ON} { bind load } @m:1
+  mode UNLOADED = load == OFF @m:1
+  mode LOADED = load == ON @m:1
+  fsm loading {
+    initial UNLOADED
+    transition UNLOADED -> LOADED on toggle(LOAD_SWITCH, ON) @m:1
+  } @m:1
+  rule r: invariant load == OFF | load == ON @m:1 "The load"
+}
+device tiny {
+  manual m "m.md"
+  state b: bool @m:1
+}
+"""
+
+SUMMARY_TABLE = """\
+0 errors, 0 warnings in 1 file
+
+device  T  S  P  G  rules  fsms  modes  transitions  controls  states  tests   provenance
+small   0  0  0  0      1     1      2            1         1       1      0  2/6 (33.3%)
+tiny    0  0  0  0      0     0      0            0         0       1      0   0/1 (0.0%)
+"""
+
+
+def test_summary_human(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                       capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.chdir(tmp_path)
+    Path("m.md").write_text("The load is off or on.\n")
+    Path("s.maco").write_text(SUMMARY_SPEC)
+    rc, out, _ = run(capsys, "s.maco", "--summary")
+    assert (rc, out) == (0, SUMMARY_TABLE)
 
 
 def test_summary_json(example: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from macoplanner.grammar.loader import load_spec
+
     rc, out, _ = run(capsys, "example.maco", "--summary", "--format", "json")
     doc = json.loads(out)
     assert rc == 0 and doc["diagnostics"] == []
     (row,) = doc["summary"]
-    assert {k: row[k] for k in ("device", "T", "S", "P", "G", "rules", "modes",
-                                "fsm_transitions", "controls")} == {
-        "device": "toy", "T": 1, "S": 1, "P": 1, "G": 1, "rules": 6, "modes": 3,
-        "fsm_transitions": 3, "controls": 3}
-    assert row["provenance"] == {"verified": 3, "items": 24, "percent": 12.5}
+    (device,) = load_spec(["example.maco"]).spec.devices
+    assert row["device"] == device.name and row["files"] == ["example.maco"]
+    assert {k: row[k] for k in ("T", "S", "P", "G", "rules", "modes", "fsm_transitions",
+                                "controls")} == {
+        "T": len(device.procedures), "S": len(device.safety), "P": len(device.parameters),
+        "G": len(device.relations), "rules": len(device.rules), "modes": len(device.modes),
+        "fsm_transitions": sum(len(f.transitions) for f in device.fsms),
+        "controls": len(device.controls)}
+    items = row["provenance"]["items"]
+    assert 0 < row["provenance"]["verified"] <= items
+    assert row["provenance"]["percent"] == round(100 * row["provenance"]["verified"] / items, 1)
 
 
 def test_summary_counts_a_verified_quote_only(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,

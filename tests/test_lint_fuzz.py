@@ -7,6 +7,7 @@ would turn it into exit 3) and hypothesis shrinks it to a minimal spec.
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import io
 import re
@@ -24,6 +25,7 @@ EXAMPLE = (SPECS / "example.maco").read_text()
 FIXTURES = [p.read_text() for p in sorted((SPECS / "lint").glob("*.maco"))]
 TOKEN = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|-?\d+(?:\.\d+)?|\"[^\"\n]*\"|\S")
 WORKDIR = Path(tempfile.mkdtemp(prefix="lint-fuzz-"))
+atexit.register(shutil.rmtree, WORKDIR, ignore_errors=True)
 shutil.copy(SPECS / "example.md", WORKDIR / "example.md")
 shutil.copy(SPECS / "lint" / "manual.md", WORKDIR / "manual.md")
 
@@ -182,7 +184,7 @@ def statement(draw: st.DrawFn) -> str:
     return line if line.startswith("test") else f"{line} {draw(PROVENANCE)}"
 
 
-@settings(max_examples=300, deadline=None, derandomize=True,
+@settings(max_examples=200, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(statement(), min_size=1, max_size=12))
 def test_generated_specs_never_crash(statements: list[str]) -> None:

@@ -264,7 +264,7 @@ def test_dfa_depends_on_exactly_its_atoms(f: Formula) -> None:
     for s in range(d.num_states):
         guards = d.guards(s)
         total = d.bdd.false
-        for t, g in guards.items():
+        for g in guards.values():
             assert g != d.bdd.false
             assert (total & g) == d.bdd.false  # disjoint
             total = total | g
@@ -393,3 +393,13 @@ def test_atoms_outside_the_dfa_are_ignored() -> None:
 def test_unused_atoms_do_not_change_the_dfa(f: Formula, extra: str) -> None:
     g = And(f, Or(Atom(extra), Not(Atom(extra))))
     assert compile_dfa(f).structure() == compile_dfa(g).structure()
+
+
+def test_formulas_with_many_atoms_get_a_larger_workspace() -> None:
+    names = [f"m{i}" for i in range(70)]
+    f = parse_formula("G(" + " | ".join(names) + ")")
+    d = compile_dfa(f)
+    assert d.atoms == set(names) and d.num_states == 2
+    assert d.accepts([frozenset({"m69"}), frozenset({"m0"})])
+    assert not d.accepts([frozenset({"m69"}), frozenset()])
+    assert compile_dfa("G(a -> X b)").num_states == 3  # and small ones still work after

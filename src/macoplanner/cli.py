@@ -30,33 +30,12 @@ def _fmt(args: argparse.Namespace) -> int:
     return run_fmt(args)
 
 
-def _optional(module: str, attr: str) -> Callable[[argparse.Namespace], int]:
-    def call(args: argparse.Namespace) -> int:
-        import importlib
-
-        return getattr(importlib.import_module(module), attr)(args)
-
-    return call
-
-
 def _add_format(p: argparse.ArgumentParser, *extra: str) -> None:
     p.add_argument("--format", choices=("human", "json", *extra), default="human",
                    help="output format (default: human)")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="macoplanner",
-        description="Compile equipment manuals into specs, verify robot plans against them.",
-    )
-    from macoplanner import __version__
-
-    parser.add_argument("--version", action="version", version=f"macoplanner {__version__}")
-    sub = parser.add_subparsers(dest="verb", metavar="VERB")
-    import importlib
-    import importlib.util
-
-    p = sub.add_parser("lint", help="parse spec files and run all static checks")
+def _lint_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("paths", nargs="*", metavar="PATH")
     _add_format(p, "sarif")
     p.add_argument("--fail-level", choices=("error", "warning"), default="error",
@@ -67,7 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip the semantic checks (automata, z3, procedure replay)")
     p.set_defaults(func=_lint)
 
-    p = sub.add_parser("fmt", help="canonical formatting of spec files")
+
+def _fmt_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("paths", nargs="+", metavar="PATH")
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--check", action="store_true", help="exit 1 if a file is not formatted")
@@ -75,34 +55,67 @@ def build_parser() -> argparse.ArgumentParser:
     mode.add_argument("--write", action="store_true", help="rewrite files in place (atomic)")
     p.set_defaults(func=_fmt)
 
-    if importlib.util.find_spec("macoplanner.compiler.ltlf.cli") is not None:
-        from macoplanner.compiler.ltlf.cli import add_parser as add_ltl_parser
 
-        add_ltl_parser(sub)
+# verb -> (module that defines `add_arguments(parser)` and `run(args)`, or a local
+# argument builder; help). Only the invoked verb's module is imported, so `--help` and the
+# light verbs never pay for the heavy ones.
+VERBS: dict[str, tuple[str | Callable[[argparse.ArgumentParser], None], str]] = {
+    "lint": (_lint_arguments, "parse spec files and run all static and semantic checks"),
+    "fmt": (_fmt_arguments, "canonical formatting of spec files"),
+    "test": ("macoplanner.checker.spec_tests", "run the tests written inside spec files"),
+    "check": ("macoplanner.checker.command", "verify a plan against the specs"),
+    "ltl": ("macoplanner.compiler.ltlf.cli", "the LTLf engine: DFAs, trace checks, sat, equiv"),
+    "export": ("macoplanner.compiler.pddl.command", "export the PDDL domain and problem"),
+    "reach": ("macoplanner.planner_bridge.reach", "Fast Downward reachability diagnosis"),
+    "plan": ("macoplanner.planner_bridge.command", "propose, verify and repair a plan"),
+    "fuzz": ("macoplanner.checker.fuzz", "differential fuzzing of the verifier"),
+}
 
-    for verb, module, helptext in _LATER_VERBS:
-        if importlib.util.find_spec(module) is None:
+
+def _invoked_verb(argv: Sequence[str]) -> str | None:
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
+def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
+    """The argument parser; the arguments of `argv`'s verb are the only ones loaded."""
+    from macoplanner import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="macoplanner",
+        description="Compile equipment manuals into specs, verify robot plans against them.",
+    )
+    parser.add_argument("--version", action="version", version=f"macoplanner {__version__}")
+    sub = parser.add_subparsers(dest="verb", metavar="VERB")
+    wanted = _invoked_verb(argv)
+    for verb, (source, helptext) in VERBS.items():
+        p = sub.add_parser(verb, help=helptext, description=helptext)
+        if verb != wanted:
             continue
-        mod = importlib.import_module(module)  # command modules import nothing heavy
-        p = sub.add_parser(verb, help=helptext)
+        if callable(source):
+            source(p)
+            continue
+        import importlib
+
+        try:
+            mod = importlib.import_module(source)
+        except ModuleNotFoundError as e:
+            if e.name is None or not source.startswith(e.name):
+                raise
+            p.set_defaults(func=lambda _a, v=verb: _unavailable(v))
+            continue
         mod.add_arguments(p)
-        p.set_defaults(func=_optional(module, "run"))
+        p.set_defaults(func=getattr(p, "_defaults", {}).get("func") or mod.run)
     return parser
 
 
-# Verbs whose modules register their own arguments: (verb, module, help).
-_LATER_VERBS: list[tuple[str, str, str]] = [
-    ("check", "macoplanner.checker.command", "verify a plan against the specs"),
-    ("test", "macoplanner.checker.spec_tests", "run the tests written inside spec files"),
-    ("fuzz", "macoplanner.checker.fuzz", "differential fuzzing of the verifier"),
-    ("export", "macoplanner.compiler.pddl.command", "export PDDL domain and problem"),
-    ("reach", "macoplanner.planner_bridge.reach", "Fast Downward reachability diagnosis"),
-    ("plan", "macoplanner.planner_bridge.command", "propose, verify and repair a plan"),
-]
+def _unavailable(verb: str) -> int:
+    print(f"error: the '{verb}' verb is not part of this installation", file=sys.stderr)
+    return EXIT_INPUT
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(argv)
     try:
         args = parser.parse_args(argv)
     except SystemExit as e:  # argparse: usage errors exit 2, --help exits 0

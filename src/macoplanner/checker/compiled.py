@@ -158,6 +158,9 @@ class CompiledDevice:
     rules: tuple[RuleC, ...]
     code: bytes = b""
     files: tuple[str, ...] = field(default=())
+    # canonical text → lowered condition, for the one-atom conditions a plan's `verify` step
+    # usually has (`LED_ON == OFF`, `load == ON`, `voltage_ok`): no parser on the check path
+    verify_table: dict[str, C.LCond] = field(default_factory=dict)
 
     def rule_names(self) -> list[str]:
         """Everything `test` coverage counts: LTLf rules, safety clauses, Safety FSMs."""
@@ -382,6 +385,7 @@ class _Compiler:
                 continue
             autos.append(AutoC(au.name, when, self.effects(sym, base, au.effects),
                                source_of(au)))
+        self.autos = autos
 
         safety = []
         for k in d.safety:
@@ -399,14 +403,16 @@ class _Compiler:
 
         fsms = [self.fsm(sym, base, f) for f in d.fsms]
         limits = self.limits(sym)
+        self.limit_list = limits
         atoms, rules = self.rules(sym, base)
         code = self.generate(sym, fsms, atoms)
+        table = verify_table(sym, self.units)
         if self.diags:
             raise CompileError(self.diags)
         return CompiledDevice(
             d.name, d.title, sym, self.units, self.patterns, self.conds, self.values, defaults,
             tuple(actions), tuple(autos), tuple(safety), tuple(fsms), tuple(limits),
-            tuple(atoms), tuple(rules), code, tuple(d.files))
+            tuple(atoms), tuple(rules), code, tuple(d.files), table)
 
     def fsm(self, sym: Symbols, low: C.Lowerer, f: Any) -> FsmC:
         from macoplanner.ir_schema import expr as X
@@ -568,6 +574,21 @@ class _Compiler:
             body.append(f"    if {src}:\n        b |= {1 << k}")
         body.append("    return b")
         lines.append("\n".join(body))
+        from macoplanner.checker.effectcode import source as effect_source
+
+        limited = frozenset(lim.slot for lim in self.limit_list)
+        for k, au in enumerate(self.autos):
+            src = effect_source(f"ax{k}", [(e.slot, e.op, e.value,
+                                            self.conds[e.when] if e.when is not None else None)
+                                           for e in au.effects], limited)
+            if src is not None:
+                lines.append(src)
+        body = ["def first_auto(s, i):", "    A = (0, None, None)"]
+        for k, au in enumerate(self.autos):
+            body.append(f"    if i <= {k} and {C.python_source(self.conds[au.when])}:")
+            body.append(f"        return {k}")
+        body.append("    return -1")
+        lines.append("\n".join(body))
         for j, f in enumerate(fsms):
             body = [f"def mode{j}(s, A):", "    m = -1"]
             for k, ci in enumerate(f.mode_conds):
@@ -579,6 +600,44 @@ class _Compiler:
             lines.append("\n".join(body))
         source = "\n\n".join(lines) + "\n"
         return marshal.dumps(compile(source, f"<checker:{self.device.name}>", "exec"))
+
+
+def verify_table(sym: Symbols, units: UnitTable) -> dict[str, C.LCond]:
+    """Every one-atom condition over the device's names, lowered, by canonical text: a
+    variable or control against each of its values (== and !=), an LED against ON/OFF, a
+    boolean or a mode on its own or negated."""
+    from macoplanner.ir_schema import expr as X
+
+    low = C.Lowerer(sym, units)
+    exprs: list[Any] = []
+    names = [*(s.name for s in sym.slots), *(c for c in sym.controls
+                                               if c not in sym.slot_index)]
+    for name in names:
+        c = sym.controls.get(name)
+        if c is not None and c.kind == "led":
+            values: tuple[str, ...] = ("ON", "OFF")
+        else:
+            slot = sym.slot_of(name)
+            if slot is None:
+                continue
+            info = sym.slots[slot]
+            if info.type == "bool":
+                exprs += [X.Ref(name=name), X.Not(arg=X.Ref(name=name))]
+                exprs += [X.Cmp(left=X.Ref(name=name), op=op, right=X.BoolLit(value=v))
+                          for op in ("==", "!=") for v in (True, False)]
+                continue
+            values = info.values
+        exprs += [X.Cmp(left=X.Ref(name=name), op=op, right=X.Ref(name=v))
+                  for op in ("==", "!=") for v in values]
+    for m in sym.modes:
+        exprs += [X.Ref(name=m), X.Not(arg=X.Ref(name=m))]
+    out: dict[str, C.LCond] = {}
+    for e in exprs:
+        try:
+            out[X.to_text(e)] = low.lower(e)
+        except C.LowerError:
+            continue
+    return out
 
 
 class _Definitions:

@@ -36,8 +36,21 @@ def _scalar(v: Any) -> str:
     return str(v)
 
 
-def _state_text(state: dict[str, Any]) -> str:
-    return ", ".join(f"{k}={_scalar(v)}" for k, v in state.items()) or "(no state variables)"
+def _state_text(state: dict[str, Any], units: dict[str, str | None]) -> str:
+    parts = []
+    for k, v in state.items():
+        unit = units.get(k)
+        shown = _scalar(v)
+        if unit and isinstance(v, int | float) and not isinstance(v, bool):
+            shown += f" {unit}"
+        parts.append(f"{k}={shown}")
+    return ", ".join(parts) or "(no state variables)"
+
+
+def _units(device: Any) -> dict[str, str | None]:
+    from macoplanner.compiler.symbols import implicit_states
+
+    return {s.name: s.unit for s in (*device.states, *implicit_states(device))}
 
 
 def step_line(i: int, step: Any) -> str:
@@ -61,13 +74,15 @@ def _initial_state(plan: Any, device: Any) -> dict[str, Any]:
         elif isinstance(d, X.BoolLit):
             out[s.name] = d.value
         elif isinstance(d, X.Quantity):
-            out[s.name] = X.fmt_number(d.value) + (f" {d.unit}" if d.unit else "")
+            from macoplanner.ir_schema.units import convert
+
+            out[s.name] = convert(d.value, d.unit or s.unit, s.unit)
         elif s.type == "enum" and s.values:
             out[s.name] = s.values[0]
         elif s.type == "bool":
             out[s.name] = False
         else:
-            out[s.name] = X.fmt_number(s.range[0]) if s.range else "0"
+            out[s.name] = float(s.range[0]) if s.range else 0.0
     for k, v in dict(plan.initial_state).items():
         out[k] = v
     return out
@@ -138,18 +153,53 @@ def fix_hint(v: Any, device: Any, n_steps: int) -> str:
         return (f"the check at step {k} fails in the predicted state: insert the missing "
                 "action(s) before it, or correct the expected condition")
     rule = next((r for r in device.rules if r.name == v.rule), None)
-    template = rule.template if rule is not None else "ltl"
-    if k >= n_steps and v.message.startswith("the plan ends before"):
+    if v.message.startswith("the plan ends before"):
         return "append the missing steps at the end of the plan so that the rule is satisfied"
-    if template == "forbid" or template == "absence":
-        return f"remove step {k}, or first make the rule's condition false with a step before it"
-    if template == "invariant":
-        return (f"the state before step {k} breaks the invariant: reorder or insert steps so "
-                "that it holds at every step")
-    if template == "response":
-        return "add steps after the trigger that bring about what the rule requires"
+    if rule is None:
+        return _generic(k)
+    from macoplanner.ir_schema import expr as X
+
+    a = [X.to_text(x) for x in rule.args]
+    if rule.template == "forbid":
+        return f"remove step {k}, or insert a step before it that makes {a[1]} false"
+    if rule.template == "precedence":
+        return f"insert a prerequisite step before step {k} that makes {a[0]} true"
+    if rule.template == "invariant":
+        return (f"the state before step {k} breaks the invariant {a[0]}: reorder or insert "
+                "steps so that it holds at every step")
+    if rule.template == "absence":
+        return f"remove step {k}: once {a[0]} has held, {a[1]} must never happen"
+    if rule.template == "response":
+        return f"add steps after step {k} that make {a[1]} true"
+    need = _required_condition(rule.formula)
+    if need is not None:
+        return (f"insert a prerequisite step before step {k} that makes {need} true, or remove "
+                f"step {k}")
+    return _generic(k)
+
+
+def _generic(k: int) -> str:
     return (f"insert a prerequisite step before step {k}, reorder the steps, or remove step "
             f"{k}, so that the rule holds when step {k} happens")
+
+
+def _required_condition(formula: str) -> str | None:
+    """q of a rule `G(p -> q)` whose q is a plain state condition, else None."""
+    from macoplanner.compiler import ltlf
+
+    try:
+        f = ltlf.parse_formula(formula)
+    except ltlf.LtlfSyntaxError:
+        return None
+    if not (isinstance(f, ltlf.Always) and isinstance(f.a, ltlf.Implies)):
+        return None
+    q = f.a.b
+    temporal = (ltlf.Next, ltlf.WeakNext, ltlf.Eventually, ltlf.Always, ltlf.Until,
+                ltlf.Release, ltlf.WeakUntil, ltlf.Yesterday, ltlf.Once, ltlf.Historically,
+                ltlf.Since)
+    if any(isinstance(g, temporal) for g in ltlf.subformulas(q)):
+        return None
+    return ltlf.to_text(q)
 
 
 def repair_prompt(report: Any, plan: Any, device: Any, *, goal: str | None = None,
@@ -159,7 +209,8 @@ def repair_prompt(report: Any, plan: Any, device: Any, *, goal: str | None = Non
     lines.append(f"User goal: {goal if goal else '(not given)'}")
     title = f" ({device.title})" if device.title else ""
     lines.append(f"Device: {device.name}{title}")
-    lines.append(f"Current device state: {_state_text(_initial_state(plan, device))}")
+    units = _units(device)
+    lines.append(f"Current device state: {_state_text(_initial_state(plan, device), units)}")
     lines.append("")
     lines.append("Retrieved evidence:")
     if evidence:
@@ -181,14 +232,16 @@ def repair_prompt(report: Any, plan: Any, device: Any, *, goal: str | None = Non
             at = f" ({step_line(v.step, steps[v.step - 1]).split(': ', 1)[1]})"
         lines.append(f"{n}. [{v.kind}] {v.rule} at step {v.step}{at}")
         lines.append(f"   problem: {v.message}")
-        lines.append(f"   pre-action state: {_state_text(dict(v.state_before))}")
+        lines.append(f"   pre-action state: {_state_text(dict(v.state_before), units)}")
         if v.formula:
             lines.append(f"   rule: {v.formula}")
         if v.source is not None:
             a, b = v.source.lines
             where = f"{v.source.file}:{a}" if a == b else f"{v.source.file}:{a}-{b}"
-            quote = f' "{v.source.quote}"' if v.source.quote else ""
-            lines.append(f"   the manual says ({where}):{quote}")
+            if v.source.quote:
+                lines.append(f'   the manual says ({where}): "{v.source.quote}"')
+            else:
+                lines.append(f"   the manual: {where}")
         lines.append(f"   fix: {fix_hint(v, device, len(steps))}")
     lines.append("")
     lines.append("Allowed primitive library:")

@@ -44,6 +44,16 @@ class Findings:
             self._seen.add(key)
             self.items.append(f)
 
+    def add_always(self, f: Finding) -> None:
+        """Add even if the rule already reported at this step: several requirements of one
+        action rule can fail together, and each says what it needs."""
+        key = (f.kind, f.rule)
+        if key in self._seen and not any(x.kind == f.kind and x.rule == f.rule
+                                         and x.step == f.step for x in self.items):
+            return
+        self._seen.add(key)
+        self.items.append(f)
+
     def has(self, kind: str, rule: str) -> bool:
         return (kind, rule) in self._seen
 

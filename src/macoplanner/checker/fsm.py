@@ -13,12 +13,15 @@ plan's initial state (a plan may start from any mode); it serves reachability an
 
 from __future__ import annotations
 
+import itertools
 from typing import Any
 
+from macoplanner.checker import conditions as C
 from macoplanner.checker.conditions import NO_ACTION
 from macoplanner.checker.findings import Finding, Findings, unknown_clause, unknown_names
 from macoplanner.checker.linked import View
 from macoplanner.checker.rollout import Rollout
+from macoplanner.checker.values import UNKNOWN
 
 
 def mode_name(f: Any, m: int | None) -> str:
@@ -31,74 +34,169 @@ def mode_name(f: Any, m: int | None) -> str:
     return f.modes[m]
 
 
+MAX_COMPLETIONS = 256
+
+
 def replay(view: View, r: Rollout, out: Findings) -> None:
+    if not view.three_valued:
+        _replay2(view, r, out)
+        return
     cd = view.linked.cd
-    three = view.three_valued
     for j, f in enumerate(cd.fsms):
         mode = view.modes[j]
         auto_table = view.fsm_auto[j]
-        deps = tuple(f.deps)
-        prev = r.x0
-        m_prev = mode(prev, NO_ACTION)
+        m_prev = mode(r.x0, NO_ACTION)
         done = False
         for k, st in enumerate(r.steps, 1):
-            changes: list[tuple[list[Any], int | None]] = [(st.after_action, None)]
-            changes.extend((state, ai) for ai, state in st.autos)
+            changes: list[tuple[list[Any], int | None, frozenset[int]]] = [
+                (st.after_action, None, st.written)]
+            changes.extend((state, ai, w) for ai, state, w in st.autos)
             prev = st.before
-            for state, ai in changes:
+            for state, ai, written in changes:
                 if state is prev:
                     continue
-                if three and all(prev[i] is state[i] or prev[i] == state[i] for i in deps):
-                    prev = state  # the FSM's variables did not change: no mode change
-                    continue
                 m = mode(state, NO_ACTION)
-                if m != m_prev or m == -2 or isinstance(m, frozenset):
-                    msg, names = _judge_all(view, f, j, st, ai, prev, state, m_prev, m,
-                                            r.reasons, auto_table)
-                    if msg is not None:
-                        out.add(Finding("fsm", f.name, k, msg, st.before,
-                                        _table_text(f, m_prev if isinstance(m_prev, int)
-                                                    else None),
-                                        _source(f, st, j, m_prev, m, ai, auto_table), names))
-                        done = True
-                        break
+                if view.three_valued and (m is None or m_prev is None):
+                    msg, names = _judge_unknown(view, f, j, st, ai, prev, state, written,
+                                                r.reasons, auto_table)
+                elif m != m_prev or m == -2:
+                    msg, names = _judge(view, f, j, st, ai, prev, m_prev, m, r.reasons,
+                                        auto_table)
+                else:
+                    msg = None
+                if msg is not None:
+                    table_from = m_prev if isinstance(m_prev, int) else None
+                    out.add(Finding("fsm", f.name, k, msg, st.before, _table_text(f, table_from),
+                                    _source(f, st, j, m_prev, m, ai, auto_table), names))
+                    done = True
+                    break
                 prev, m_prev = state, m
             if done:
                 break
 
 
-def _judge_all(view: View, f: Any, j: int, st: Any, ai: int | None, before: list[Any],
-               after: list[Any], m: Any, m2: Any, reasons: dict[str, str],
-               auto_table: dict[tuple[int, int], list[Any]]) -> tuple[str | None, tuple[str, ...]]:
-    """Judge every possible mode change when unknown values leave the modes open."""
-    firsts = sorted(m) if isinstance(m, frozenset) else [m]
-    seconds = sorted(m2) if isinstance(m2, frozenset) else [m2]
+def _replay2(view: View, r: Rollout, out: Findings) -> None:
+    """The replay when every value is known: modes are plain indices."""
+    cd = view.linked.cd
+    for j, f in enumerate(cd.fsms):
+        mode = view.modes[j]
+        auto_table = view.fsm_auto[j]
+        m_prev = mode(r.x0, NO_ACTION)
+        for k, st in enumerate(r.steps, 1):
+            prev = st.before
+            a = st.after_action
+            if a is not prev:
+                m = mode(a, NO_ACTION)
+                if (m != m_prev or m == -2) and _report2(view, f, j, k, st, None, prev, m_prev,
+                                                         m, r, out, auto_table):
+                    break
+                m_prev, prev = m, a
+            if st.autos and _autos2(view, f, j, k, st, prev, m_prev, r, out, auto_table):
+                break
+            if st.autos:
+                m_prev = mode(st.after, NO_ACTION)
+
+
+def _autos2(view: View, f: Any, j: int, k: int, st: Any, prev: list[Any], m_prev: int,
+            r: Rollout, out: Findings, auto_table: Any) -> bool:
+    mode = view.modes[j]
+    for ai, state, _w in st.autos:
+        m = mode(state, NO_ACTION)
+        if (m != m_prev or m == -2) and _report2(view, f, j, k, st, ai, prev, m_prev, m, r,
+                                                 out, auto_table):
+            return True
+        prev, m_prev = state, m
+    return False
+
+
+def _report2(view: View, f: Any, j: int, k: int, st: Any, ai: int | None, before: list[Any],
+             m: int, m2: int, r: Rollout, out: Findings, auto_table: Any) -> bool:
+    msg, names = _judge(view, f, j, st, ai, before, m, m2, r.reasons, auto_table)
+    if msg is None:
+        return False
+    out.add(Finding("fsm", f.name, k, msg, st.before, _table_text(f, m),
+                    _source(f, st, j, m, m2, ai, auto_table), names))
+    return True
+
+
+def _domain(info: Any) -> tuple[Any, ...]:
+    if info.type == "enum":
+        return info.values
+    return (False, True) if info.type == "bool" else ()
+
+
+def _judge_unknown(view: View, f: Any, j: int, st: Any, ai: int | None, before: list[Any],
+                   after: list[Any], written: frozenset[int], reasons: dict[str, str],
+                   auto_table: dict[tuple[int, int], list[Any]]) -> tuple[str | None,
+                                                                         tuple[str, ...]]:
+    """Judge a change whose modes unknown values leave open, under every completion of the
+    unknown enum/bool variables. A variable the change did not write keeps its (unknown)
+    value on both sides; one it wrote may differ. Unknown numbers (or too many completions)
+    fall back to every mode not ruled out on either side (an over-approximation)."""
+    cd = view.linked.cd
+    slots = cd.symbols.slots
+    mode = view.modes[j]
+    ub = [i for i in sorted(f.deps) if before[i] is UNKNOWN]
+    ua = [i for i in sorted(f.deps) if after[i] is UNKNOWN]
+    shared = [i for i in ub if i in ua and i not in written]
+    only_b = [i for i in ub if i not in shared]
+    only_a = [i for i in ua if i not in shared]
+    places = ([("both", i) for i in shared] + [("before", i) for i in only_b]
+              + [("after", i) for i in only_a])
+    domains = [_domain(slots[i]) for _, i in places]
+    size = 1
+    for d in domains:
+        size *= max(len(d), 1)
+    pairs: dict[tuple[int, int], list[list[Any]]] = {}
+    if all(domains) and size <= MAX_COMPLETIONS:
+        for combo in itertools.product(*domains):
+            b, a = before.copy(), after.copy()
+            for (where, i), v in zip(places, combo, strict=True):
+                if where != "after":
+                    b[i] = v
+                if where != "before":
+                    a[i] = v
+            mb, ma = mode(b, NO_ACTION), mode(a, NO_ACTION)
+            pairs.setdefault((-3 if mb is None else mb, -3 if ma is None else ma), []).append(b)
+    else:
+        def cands(s: list[Any]) -> list[int]:
+            m = mode(s, NO_ACTION)
+            if m is not None:
+                return [m]
+            return [k for k, c in enumerate(f.mode_conds)
+                    if C.eval3(cd.conds[c], s, NO_ACTION) is not False] + [-1]
+        for mb in cands(before):
+            for ma in cands(after):
+                pairs.setdefault((mb, ma), []).append(before)
     found: list[tuple[str, tuple[str, ...]]] = []
-    for a in firsts:
-        for b in seconds:
-            if a == b and a != -2:
-                continue
-            msg, names = _judge(view, f, j, st, ai, before, after, a, b, reasons, auto_table)
+    for (mb, ma), befores in sorted(pairs.items()):
+        if mb == ma and mb != -2:
+            continue
+        for b in befores:
+            msg, names = _judge(view, f, j, st, ai, b, mb, ma, reasons, auto_table)
             if msg is not None:
                 found.append((msg, names))
+                break
     if not found:
         return None, ()
     # a change the table lacks says more than a guard that cannot be evaluated
     msg, names = next((x for x in found if "cannot be checked" not in x[0]), found[0])
-    if (len(firsts) > 1 or len(seconds) > 1) and "cannot be checked" not in msg:
-        sym = view.linked.cd.symbols
-        names = tuple(sorted(set(unknown_names(sym, before, f.deps))
-                             | set(unknown_names(sym, after, f.deps))))
+    if "cannot be checked" not in msg:
+        names = tuple(sorted(set(unknown_names(cd.symbols, before, f.deps))
+                             | set(unknown_names(cd.symbols, after, f.deps))))
         msg += f", which cannot be ruled out: {unknown_clause(names, reasons)}"
     return msg, names
 
 
 def _judge(view: View, f: Any, j: int, st: Any, ai: int | None, before: list[Any],
-           after: list[Any], m: int, m2: int, reasons: dict[str, str],
+           m: int, m2: int, reasons: dict[str, str],
            auto_table: dict[tuple[int, int], list[Any]]) -> tuple[str | None, tuple[str, ...]]:
-    """None if the change m → m2 is legal, else the reason it is not."""
+    """None if the change m → m2 is legal, else the reason it is not; guards are evaluated
+    on `before`, the state before the change."""
     sym = view.linked.cd.symbols
     cause = st.plan.text if ai is None else f"auto transition {view.autos[ai][2].name}"
+    if m == -3 or m2 == -3:  # still open after completion (unknown numbers): fail closed
+        return (f"the mode of {f.name} around {cause} cannot be determined", ())
     if m == -2 or m2 == -2:
         return (f"{cause} leads through a state that is in several modes of {f.name} at once "
                 "(its modes must be mutually exclusive)", ())

@@ -9,7 +9,6 @@ computed once per distinct action and cached in a `StepPlan`.
 
 from __future__ import annotations
 
-import itertools
 import marshal
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -44,7 +43,9 @@ class StepPlan:
     requires: tuple[tuple[CondFn, ReqC, ActionRuleC], ...]
     safety: tuple[tuple[CondFn, SafetyC], ...]
     builtin: tuple[int, Any] | None
+    builtin_written: frozenset[int]
     effects: tuple[tuple[int, str, CondFn, CondFn | None, EffC], ...]
+    fx: Callable[..., list[Any]] | None  # generated effects (fast view), see effectcode
     fsm: tuple[dict[tuple[int, int], list[Guarded]], ...]
     verify: CondFn | None
     verify_cond: C.LCond | None
@@ -162,6 +163,8 @@ class View:
             self.value = [ns[f"v{i}"] for i in range(len(cd.values))]
             self.label = ns["label"]
             self.modes = [ns[f"mode{j}"] for j in range(len(cd.fsms))]
+            self.first_auto: Callable[[list[Any], int], int] = ns["first_auto"]
+            self.auto_fx: list[Any] = [ns.get(f"ax{i}") for i in range(len(cd.autos))]
         self.autos: tuple[tuple[CondFn, tuple[Any, ...], AutoC], ...] = tuple(
             (self.cond[a.when], self._effects(a.effects), a) for a in cd.autos)
         self.fsm_auto: tuple[dict[tuple[int, int], list[Guarded]], ...] = tuple(
@@ -169,6 +172,9 @@ class View:
         self.limits: dict[int, list[LimitC]] = {}
         for lim in cd.limits:
             self.limits.setdefault(lim.slot, []).append(lim)
+        # the values every limit of a slot allows (fast path: one comparison per write)
+        self.envelope = {slot: (max(x.lo for x in lims), min(x.hi for x in lims))
+                         for slot, lims in self.limits.items()}
         self.plans: dict[Action, StepPlan] = {}
 
     def _effects(self, effects: tuple[EffC, ...]) -> tuple[Any, ...]:
@@ -214,8 +220,16 @@ class View:
         if a.primitive == "verify":
             vcond = self.linked.verify_conds[a.condition or ""]
             verify = _kleene(vcond) if self.three_valued else self.linked.fast_condition(vcond)
+        written = frozenset((builtin[0],)) if builtin is not None else frozenset()
+        fx = None
+        if effects and not self.three_valued:
+            from macoplanner.checker.effectcode import compile_effects
+
+            fx = compile_effects([(e.slot, e.op, e.value,
+                                   cd.conds[e.when] if e.when is not None else None)
+                                  for r in rules for e in r.effects], frozenset(self.limits))
         return StepPlan(a, a.text(sym), (bits, a.value, a.seconds), requires, safety, builtin,
-                        effects, fsm, verify, vcond)
+                        written, effects, fx, fsm, verify, vcond)
 
 
 class LinkedDevice:
@@ -230,6 +244,7 @@ class LinkedDevice:
         self._views: dict[bool, View] = {}
         self._product: Product | None = None
         self._rules: list[RuleRuntime] | None = None
+        self.cond_deps = [C.deps(c) for c in cd.conds]
         self.state_atoms = [(k, cd.conds[a.cond]) for k, a in enumerate(cd.atoms)
                             if a.kind == "state"]
         self.action_atoms = [(k, a.cond) for k, a in enumerate(cd.atoms) if a.kind == "action"]
@@ -284,18 +299,12 @@ def _kleene_term(t: C.Term) -> CondFn:
     return lambda s, A: C.term3(t, s, A)
 
 
-MAX_COMPLETIONS = 256
-
-
-def _mode3(f: Any, cd: CompiledDevice) -> Callable[[list[Any], tuple[Any, ...]], Any]:
-    """The mode of a state in three-valued logic: an index, -1 (no mode), -2 (several), or —
-    when unknown values leave it open — the frozenset of the modes it may be in. Unknown enum
-    and boolean variables are completed in every way (up to `MAX_COMPLETIONS`); otherwise every
-    mode not ruled out, and "no mode", are possible (an over-approximation: fail-closed)."""
+def _mode3(f: Any, cd: CompiledDevice) -> Callable[[list[Any], tuple[Any, ...]], int | None]:
+    """The mode of a state in three-valued logic: an index, -1 (no mode), -2 (several), or
+    None when unknown values leave it open (`fsm.replay` then completes them)."""
     conds = [cd.conds[i] for i in f.mode_conds]
-    slots = cd.symbols.slots
 
-    def exact(s: list[Any], A: tuple[Any, ...]) -> int | None:
+    def mode(s: list[Any], A: tuple[Any, ...]) -> int | None:
         values = [C.eval3(c, s, A) for c in conds]
         true = [k for k, v in enumerate(values) if v is True]
         if len(true) > 1:
@@ -303,30 +312,6 @@ def _mode3(f: Any, cd: CompiledDevice) -> Callable[[list[Any], tuple[Any, ...]],
         if true:
             return true[0]
         return None if any(v is None for v in values) else -1
-
-    def mode(s: list[Any], A: tuple[Any, ...]) -> Any:
-        m = exact(s, A)
-        if m is not None:
-            return m
-        unknown = sorted(i for i in f.deps if s[i] is UNKNOWN)
-        domains: list[tuple[Any, ...]] = []
-        size = 1
-        for i in unknown:
-            info = slots[i]
-            dom: tuple[Any, ...] = (info.values if info.type == "enum"
-                                    else (False, True) if info.type == "bool" else ())
-            size *= len(dom)
-            domains.append(dom)
-        if not domains or any(not d for d in domains) or size > MAX_COMPLETIONS:
-            cands = {k for k, c in enumerate(conds) if C.eval3(c, s, A) is not False}
-            return frozenset(cands | {-1})
-        out: set[Any] = set()
-        for combo in itertools.product(*domains):
-            t = s.copy()
-            for i, v in zip(unknown, combo, strict=True):
-                t[i] = v
-            out.add(exact(t, A))
-        return frozenset(out) if len(out) > 1 else next(iter(out))
 
     return mode
 

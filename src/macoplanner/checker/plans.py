@@ -265,6 +265,10 @@ def verify_condition(linked: LinkedDevice, condition: Any, path: JsonPath) -> st
 
     cpath = (*path, "condition")
     if isinstance(condition, str):
+        known = linked.cd.verify_table.get(condition)
+        if known is not None:  # a canonical one-atom condition: no parser needed
+            linked.verify_conds.setdefault(condition, known)
+            return condition
         from macoplanner.grammar.diagnostics import SpecError
         from macoplanner.grammar.parser import parse_condition
 

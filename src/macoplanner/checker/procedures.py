@@ -53,7 +53,7 @@ def _run(linked: LinkedDevice, device: Any, name: str, s: list[Any], out: Instan
     proc = next((p for p in device.procedures if p.name == name), None)
     if proc is None:
         raise KeyError(name)
-    view = linked.view(any(v is UNKNOWN for v in s))
+    view = linked.view(UNKNOWN in s)
     if proc.pre is not None and _holds(linked, proc.pre, s) is not True:
         out.problems.append(f"{name}: pre {X.to_text(proc.pre)} does not hold at the start")
     steps = list(proc.steps)

@@ -104,7 +104,7 @@ def trace_lines(result: CheckResult) -> list[str]:
         out.append(f"      L(x{i - 1}, u{i}) = {_labels(result, r.labels[i - 1])}")
         out.append(f"      effects: {_diff(sym, st.before, st.after_action)}")
         prev = st.after_action
-        for ai, state in st.autos:
+        for ai, state, _written in st.autos:
             out.append(f"      auto {cd.autos[ai].name}: {_diff(sym, prev, state)}")
             prev = state
         out.append(f"  x{i}  {_state_line(sym, st.after)}")

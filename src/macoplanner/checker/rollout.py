@@ -41,6 +41,7 @@ from macoplanner.checker.values import UNKNOWN, value_text
 
 MAX_AUTO_FIRINGS = 100
 _MISSING = object()
+_NONE: frozenset[int] = frozenset()
 
 
 class SpecModelError(Exception):
@@ -53,7 +54,8 @@ class StepTrace:
     plan: StepPlan
     before: list[Any]
     after_action: list[Any]
-    autos: list[tuple[int, list[Any]]]  # (auto index, state after it)
+    autos: list[tuple[int, list[Any], frozenset[int]]]  # (auto, state after it, slots written)
+    written: frozenset[int] = frozenset()  # slots the action's effects wrote
 
     @property
     def after(self) -> list[Any]:
@@ -91,10 +93,13 @@ def rollout(view: View, actions: list[Action], x0: list[Any],
     reasons = reasons or {}
     plans = view.plans
     label = view.label
+    limits = view.limits
+    three = view.three_valued
+    has_autos = bool(view.autos)
     steps: list[StepTrace] = []
     labels: list[Any] = []
     s = x0
-    r = Rollout(x0, steps, labels, out, view.three_valued, reasons, length=len(actions))
+    r = Rollout(x0, steps, labels, out, three, reasons, length=len(actions))
     for k, act in enumerate(actions, 1):
         p = plans.get(act) or view.plan(act)
         A = p.A
@@ -112,34 +117,94 @@ def rollout(view: View, actions: list[Action], x0: list[Any],
         if p.verify is not None:
             v = p.verify(s, A)
             if v is not True:
-                _verify(out, sym, k, s, p, v, reasons)
-        if p.builtin is not None and p.builtin[0] in view.limits:
-            _limits(out, view, k, s, p.builtin[0], p.builtin[1], p.text)
+                _verify(out, sym, k, s, p, v, view, reasons)
+        builtin = p.builtin
+        if builtin is not None and builtin[0] in limits:
+            _limits(out, view, k, s, builtin[0], builtin[1], p.text)
         if failed:
             r.stopped, r.stopped_plan = k, p
             break
         ns = s
-        if p.builtin is not None:
-            slot, val = p.builtin
+        if builtin is not None:
+            slot, val = builtin
             if s[slot] != val:
                 ns = s.copy()
                 ns[slot] = val
+        written = p.builtin_written
         if p.effects:
-            ns = apply_effects(p.effects, s, ns, A, True, view, out, k, p.text)
-        autos: list[tuple[int, list[Any]]] = []
+            if three:
+                ns, w = effects3(p.effects, s, ns, A, True, view, out, k, p.text)
+                written = written | w
+            elif p.fx is not None:
+                hits: list[int] = []
+                base = ns
+                ns = p.fx(s, A, base, hits)
+                if hits and ns is not base:
+                    env = view.envelope
+                    for slot in hits:
+                        lo, hi = env[slot]
+                        if not lo <= ns[slot] <= hi:
+                            _limits(out, view, k, s, slot, ns[slot], p.text)
+            else:
+                ns = effects2(p.effects, s, ns, A, view, out, k, p.text)
+        autos: list[tuple[int, list[Any], frozenset[int]]] = []
         after_action = ns
-        if view.autos:
-            ns = _fixpoint(view, ns, autos, out, k)
-        steps.append(StepTrace(p, s, after_action, autos))
+        # x0 need not be a fixpoint; every later state is, so a step that changes nothing
+        # cannot make an auto fire
+        if has_autos and (ns is not s or k == 1):
+            ns = (_fixpoint3 if three else _fixpoint2)(view, ns, autos, out, k)
+        steps.append(StepTrace(p, s, after_action, autos, written))
         s = ns
     return r
 
 
-def apply_effects(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tuple[Any, ...],
-                  certain: bool | None, view: View, out: Findings, step: int,
-                  what: str) -> list[Any]:
-    """Apply simultaneous effects evaluated on `s` over `base` (s with the built-in effect);
-    returns `base` itself when nothing changes. `certain` None: the whole group is unsure."""
+def _conflict(view: View, what: str, slot: int, detail: str) -> SpecModelError:
+    name = view.linked.cd.symbols.slots[slot].name
+    return SpecModelError(f"{what} {detail.format(name=name)}")
+
+
+def effects2(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tuple[Any, ...],
+             view: View, out: Findings, step: int, what: str) -> list[Any]:
+    """Simultaneous effects, evaluated on `s`, written over `base` (s with the built-in
+    effect) — two-valued. Returns `base` itself when no value changes."""
+    new = base
+    ops: dict[int, str] = {}
+    for slot, op, vfn, wfn, _eff in effects:
+        if wfn is not None and not wfn(s, A):
+            continue
+        v = vfn(s, A)
+        seen = ops.get(slot)
+        if op == "=":
+            if seen is not None:
+                if seen != "=":
+                    raise _conflict(view, what, slot, "both sets and changes {name}")
+                if new[slot] != v:
+                    raise _conflict(view, what, slot, f"sets {{name}} to two different values "
+                                    f"at once ({value_text(new[slot])} and {value_text(v)})")
+        else:
+            if seen == "=":
+                raise _conflict(view, what, slot, "both sets and changes {name}")
+            v = (new[slot] if seen is not None else s[slot]) + (v if op == "+=" else -v)
+        ops[slot] = op if op == "=" else "+"
+        if new[slot] != v:
+            if new is base:
+                new = base.copy()
+            new[slot] = v
+    if new is not base:
+        limits = view.limits
+        for slot in ops:
+            if slot in limits:
+                _limits(out, view, step, s, slot, new[slot], what)
+    return new
+
+
+def effects3(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tuple[Any, ...],
+             certain: bool | None, view: View, out: Findings, step: int,
+             what: str) -> tuple[list[Any], frozenset[int]]:
+    """`effects2` in three-valued logic. Also returns the slots written, which matter when
+    values are unknown: an unknown value that is written may have changed. An effect whose
+    `when` is unknown (or, `certain` None, an auto whose trigger is unknown) makes the value
+    it would change unknown."""
     assigned: dict[int, Any] = {}
     deltas: dict[int, Any] = {}
     unsure: set[int] = set()
@@ -155,9 +220,8 @@ def apply_effects(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tu
         if op == "=":
             prev = assigned.get(slot, _MISSING)
             if prev is not _MISSING and prev != v:
-                raise SpecModelError(
-                    f"{what} sets {view.linked.cd.symbols.slots[slot].name} to two different "
-                    f"values at once ({value_text(prev)} and {value_text(v)})")
+                raise _conflict(view, what, slot, f"sets {{name}} to two different values at "
+                                f"once ({value_text(prev)} and {value_text(v)})")
             assigned[slot] = v
         else:
             if v is not UNKNOWN and op == "-=":
@@ -167,12 +231,11 @@ def apply_effects(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tu
         if w is None:
             unsure.add(slot)
     if not assigned and not deltas:
-        return base
+        return base, frozenset()
     new = base
     for slot, v in assigned.items():
         if slot in deltas:
-            raise SpecModelError(
-                f"{what} both sets and changes {view.linked.cd.symbols.slots[slot].name}")
+            raise _conflict(view, what, slot, "both sets and changes {name}")
         new = _write(new, base, slot, v, slot in unsure)
     for slot, d in deltas.items():
         cur = s[slot]
@@ -182,7 +245,7 @@ def apply_effects(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tu
         for slot in (*assigned, *deltas):
             if slot in view.limits:
                 _limits(out, view, step, s, slot, new[slot], what)
-    return new
+    return new, frozenset((*assigned, *deltas))
 
 
 def _write(new: list[Any], base: list[Any], slot: int, v: Any, unsure: bool) -> list[Any]:
@@ -196,32 +259,80 @@ def _write(new: list[Any], base: list[Any], slot: int, v: Any, unsure: bool) -> 
     return new
 
 
-def _fixpoint(view: View, s: list[Any], autos: list[tuple[int, list[Any]]], out: Findings,
-              step: int) -> list[Any]:
+def _too_many(view: View, autos: list[Any], step: int) -> SpecModelError:
+    names = [view.autos[j][2].name for j, _, _ in autos[-6:]]
+    return SpecModelError("automatic transitions do not reach a fixpoint (more than "
+                          f"{MAX_AUTO_FIRINGS} firings at step {step}; last: "
+                          f"{' -> '.join(names)})")
+
+
+def _fixpoint2(view: View, s: list[Any], autos: list[tuple[int, list[Any], frozenset[int]]],
+               out: Findings, step: int) -> list[Any]:
+    """Fire autos to a fixpoint (two-valued): `first_auto(s, i)`, generated, is the first
+    auto from index i on whose trigger holds."""
+    first = view.first_auto
+    table = view.autos
+    fxs = view.auto_fx
     fired = 0
+    i = first(s, 0)
+    while i >= 0:
+        fx = fxs[i]
+        if fx is not None:
+            hits: list[int] = []
+            new = fx(s, NO_ACTION, s, hits)
+            if hits and new is not s:
+                env = view.envelope
+                for slot in hits:
+                    lo, hi = env[slot]
+                    if not lo <= new[slot] <= hi:
+                        _limits(out, view, step, s, slot, new[slot], f"auto {table[i][2].name}")
+        else:
+            new = effects2(table[i][1], s, s, NO_ACTION, view, out, step,
+                           f"auto {table[i][2].name}")
+        if new is s:
+            i = first(s, i + 1)
+            continue
+        autos.append((i, new, _NONE))
+        s = new
+        fired += 1
+        if fired > MAX_AUTO_FIRINGS:
+            raise _too_many(view, autos, step)
+        i = first(s, 0)
+    return s
+
+
+def _fixpoint3(view: View, s: list[Any], autos: list[tuple[int, list[Any], frozenset[int]]],
+               out: Findings, step: int) -> list[Any]:
+    """Fire autos to a fixpoint (three-valued). An auto that writes an unknown value without
+    provably changing it may still have changed it: it is recorded once (as a micro-step for
+    the FSM replay) but does not restart the search."""
+    fired = 0
+    maybe: set[int] = set()
     while True:
         for i, (wfn, effects, auto) in enumerate(view.autos):
             w = wfn(s, NO_ACTION)
             if w is False:
                 continue
-            new = apply_effects(effects, s, s, NO_ACTION, None if w is None else True, view,
-                                out, step, f"auto {auto.name}")
+            new, written = effects3(effects, s, s, NO_ACTION, None if w is None else True,
+                                    view, out, step, f"auto {auto.name}")
             if new is s:
+                if i not in maybe and any(s[slot] is UNKNOWN for slot in written):
+                    maybe.add(i)
+                    s = s.copy()
+                    autos.append((i, s, written))
                 continue
-            autos.append((i, new))
+            autos.append((i, new, written))
             s = new
             fired += 1
             if fired > MAX_AUTO_FIRINGS:
-                names = [view.autos[j][2].name for j, _ in autos[-6:]]
-                raise SpecModelError(
-                    "automatic transitions do not reach a fixpoint (more than "
-                    f"{MAX_AUTO_FIRINGS} firings at step {step}; last: {' -> '.join(names)})")
+                raise _too_many(view, autos, step)
             break
         else:
             return s
 
 
 # ------------------------------------------------------------------ findings of one step
+# Each rule reports once (its earliest step), so a finding already made is not rebuilt.
 
 
 def _unknown_part(sym: Any, s: list[Any], slots: Any, reasons: dict[str, str]) -> tuple[
@@ -232,10 +343,8 @@ def _unknown_part(sym: Any, s: list[Any], slots: Any, reasons: dict[str, str]) -
 
 def _precondition(out: Findings, sym: Any, k: int, s: list[Any], p: StepPlan, req: Any,
                   rule: Any, v: Any, view: View, reasons: dict[str, str]) -> None:
-    from macoplanner.checker.conditions import deps
-
-    cond = view.linked.cd.conds[req.cond]
-    dep = deps(cond)
+    rid = f"precondition:{rule.pattern_text}"
+    dep = view.linked.cond_deps[req.cond]
     if v is None:
         why, names = _unknown_part(sym, s, dep, reasons)
         msg = f"{p.text} requires {req.text}, which cannot be checked: {why}"
@@ -246,15 +355,15 @@ def _precondition(out: Findings, sym: Any, k: int, s: list[Any], p: StepPlan, re
             msg += f": {req.message}"
         if dep:
             msg += f" (now {assignments(sym, s, dep)})"
-    out.add(Finding("precondition", f"precondition:{rule.pattern_text}", k, msg, s,
-                    f"requires {req.text}", req.source, names))
+    out.add_always(Finding("precondition", rid, k, msg, s, f"requires {req.text}", req.source,
+                           names))
 
 
 def _safety(out: Findings, sym: Any, k: int, s: list[Any], p: StepPlan, clause: Any, v: Any,
             view: View, reasons: dict[str, str]) -> None:
-    from macoplanner.checker.conditions import deps
-
-    dep = deps(view.linked.cd.conds[clause.trigger])
+    if out.has("safety", clause.name):
+        return
+    dep = view.linked.cond_deps[clause.trigger]
     if v is None:
         why, names = _unknown_part(sym, s, dep, reasons)
         msg = f"{p.text} is forbidden when {clause.trigger_text}, which cannot be ruled out: {why}"
@@ -266,11 +375,14 @@ def _safety(out: Findings, sym: Any, k: int, s: list[Any], p: StepPlan, clause: 
     out.add(Finding("safety", clause.name, k, msg, s, clause.text, clause.source, names))
 
 
-def _verify(out: Findings, sym: Any, k: int, s: list[Any], p: StepPlan, v: Any,
+def _verify(out: Findings, sym: Any, k: int, s: list[Any], p: StepPlan, v: Any, view: View,
             reasons: dict[str, str]) -> None:
     from macoplanner.checker.conditions import deps
 
     cond_text = p.action.condition or ""
+    rid = f"verify:{cond_text}"
+    if out.has("verify", rid):
+        return
     dep = deps(p.verify_cond) if p.verify_cond is not None else frozenset()
     if v is None:
         why, names = _unknown_part(sym, s, dep, reasons)
@@ -280,18 +392,20 @@ def _verify(out: Findings, sym: Any, k: int, s: list[Any], p: StepPlan, v: Any,
         msg = f"{p.text} fails in the predicted state"
         if dep:
             msg += f" ({assignments(sym, s, dep)})"
-    out.add(Finding("verify", f"verify:{cond_text}", k, msg, s, cond_text, None, names))
+    out.add(Finding("verify", rid, k, msg, s, cond_text, None, names))
 
 
 def _limits(out: Findings, view: View, k: int, s: list[Any], slot: int, value: Any,
             what: str) -> None:
-    info = view.linked.cd.symbols.slots[slot]
     for lim in view.limits[slot]:
+        if value is not UNKNOWN and lim.lo <= value <= lim.hi:
+            continue
+        if out.has("parameter", lim.rule):
+            continue
+        info = view.linked.cd.symbols.slots[slot]
         if value is UNKNOWN:
             msg = (f"{what} gives {info.name} a value that depends on unknown values, so "
                    f"{lim.text} cannot be checked")
-        elif lim.lo <= value <= lim.hi:
-            continue
         else:
             msg = f"{what} gives {info.name} = {value_text(value, info.unit)}, outside {lim.text}"
         out.add(Finding("parameter", lim.rule, k, msg, s, lim.text, lim.source,

@@ -44,7 +44,7 @@ def check(linked: LinkedDevice, actions: list[Action], x0: Abstract | list[Any])
     """Verify normalized actions from x0 (an `Abstract`, or a plain state list)."""
     values = x0.values if isinstance(x0, Abstract) else x0
     reasons = x0.reasons if isinstance(x0, Abstract) else {}
-    view = linked.view(any(v is UNKNOWN for v in values))
+    view = linked.view(UNKNOWN in values)
     r = rollout(view, actions, values, reasons)
     fsm.replay(view, r, r.findings)
     temporal.check_rules(view, r, r.findings)

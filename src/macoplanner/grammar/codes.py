@@ -41,10 +41,14 @@ _TABLE: list[tuple[str, str, str, str, str]] = [
      "tests share one namespace per device (enum values have their own)."),
     ("E012", "not-a-value", "error", "a value does not belong to the variable or control",
      "An enum variable or a positional control was compared with, assigned or set to a value "
-     "that is not one of its declared values or positions."),
+     "that is not one of its declared values or positions; or a constant number assigned to a "
+     "variable (an effect `set x = 5 s`, a test's `given`, a step's rotate value) lies outside "
+     "its range after unit conversion."),
     ("E013", "type-mismatch", "error", "a comparison or assignment mixes types",
      "Booleans compare with true/false, enums with their values, numbers with numbers; ordering "
-     "operators (< <= > >=) apply to numbers only; a condition must be boolean."),
+     "operators (< <= > >=) apply to numbers only; a condition must be boolean (a bare name is "
+     "a bool variable or a mode); action patterns are atoms of rules, safety clauses and FSM "
+     "triggers, not of state conditions; `+=`/`-=` need a number variable."),
     ("E014", "unit-mismatch", "error", "a quantity has a unit of the wrong dimension",
      "Quantities are compared after unit conversion (5 min == 300 s). A unit of another "
      "dimension (seconds against millimetres), or an unknown unit, is an error."),

@@ -189,7 +189,9 @@ def to_text(e: Expr, parent: int = 0) -> str:
         return pattern_text(e)
     prec = _PREC[e.kind]
     if isinstance(e, Not):
-        s = "!" + to_text(e.arg, prec)
+        # `!(load == ON)`, not `!load == ON`: the same tree, but it reads right.
+        inner = to_text(e.arg, prec)
+        s = f"!({inner})" if isinstance(e.arg, Cmp) else "!" + inner
     elif isinstance(e, And):
         s = " & ".join(to_text(a, prec + 1) for a in e.args)
     elif isinstance(e, Or):

@@ -15,7 +15,8 @@ Scalar = str | float | bool
 
 
 class _Doc(BaseModel):
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    # strict: "5" is not a number and true is not 1 second; the JSON Schemas say the same.
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=True)
 
 
 class PlanStep(_Doc):

@@ -50,18 +50,22 @@ def prov_text(p: M.Provenance | None) -> str:
     return f" @{p.manual}:{lines}" + (f" {quote(p.quote)}" if p.quote is not None else "")
 
 
+def _need(value: Any, what: str) -> Any:
+    """IR the grammar cannot express is a caller's bug: say so instead of printing junk."""
+    if value is None:
+        raise ValueError(f"cannot print {what}")
+    return value
+
+
 def call_text(c: M.ActionCall) -> str:
     """A plan primitive: `press(X)`, `rotate(KNOB, 30 Hz)`, `verify(cond)`, `wait(5 s)`."""
     if c.primitive == "verify":
-        assert c.condition is not None, "verify needs a condition"
-        return f"verify({X.to_text(c.condition)})"
+        return f"verify({X.to_text(_need(c.condition, 'verify without a condition'))})"
     if c.primitive == "wait":
-        assert c.seconds is not None, "wait needs a duration"
-        return f"wait({X.operand_text(c.seconds)})"
-    args = [c.target or ""]
+        return f"wait({X.operand_text(_need(c.seconds, 'wait without a duration'))})"
+    args = [_need(c.target, f"{c.primitive} without a target")]
     if c.primitive in ("toggle", "rotate"):
-        assert c.value is not None, f"{c.primitive} needs a value"
-        args.append(X.operand_text(c.value))
+        args.append(X.operand_text(_need(c.value, f"{c.primitive} without a value")))
     return f"{c.primitive}({', '.join(args)})"
 
 
@@ -251,9 +255,9 @@ def _procedure(p: M.Procedure) -> Node:
     when the last step has no provenance: after it, `post` would read as that step's clause
     (newlines carry no meaning), so there it would not parse back to the same IR."""
     steps = [_step(s) for s in p.steps]
-    pre = (_leaf(f"pre {X.to_text(p.pre)}{prov_text(p.pre_provenance)}", p.pre_span)
+    pre = (_leaf(f"precondition {X.to_text(p.pre)}{prov_text(p.pre_provenance)}", p.pre_span)
            if p.pre is not None else None)
-    post = (_leaf(f"post {X.to_text(p.post)}{prov_text(p.post_provenance)}", p.post_span)
+    post = (_leaf(f"result {X.to_text(p.post)}{prov_text(p.post_provenance)}", p.post_span)
             if p.post is not None else None)
     body = [n for n in (pre, *steps, post) if n is not None]
     if all(n.rng for n in body):
@@ -283,7 +287,8 @@ def _parameter(p: M.Parameter) -> str:
 
 
 def _pattern_arg(e: Any) -> str:
-    assert isinstance(e, X.Pattern), "this rule template takes an action pattern here"
+    if not isinstance(e, X.Pattern):
+        raise ValueError("cannot print a forbid/precedence rule without its action pattern")
     return X.pattern_text(e)
 
 

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import cast
 
 from macoplanner.compiler.lint.source import SourceText, Where
 from macoplanner.compiler.symbols import SymbolTable
 from macoplanner.grammar.codes import CODES
-from macoplanner.grammar.diagnostics import Diagnostic, did_you_mean
+from macoplanner.grammar.diagnostics import Diagnostic, Severity, did_you_mean
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema.span import Span
 
@@ -45,11 +46,10 @@ class Lint:
     def report(self, code: str, where: Where | Span | None, message: str,
                help: str | None = None, related: Iterable[str] = ()) -> None:
         w = self.where_of(where)
-        severity = CODES[code].severity if code in CODES else "error"
-        self.diagnostics.append(Diagnostic(
-            w.file, w.line, w.column, w.end_line, max(w.end_column, w.column + 1)
-            if w.end_line == w.line else w.end_column, severity, code, message, help,
-            tuple(related)))  # type: ignore[arg-type]
+        severity = cast(Severity, CODES[code].severity if code in CODES else "error")
+        end_column = max(w.end_column, w.column + 1) if w.end_line == w.line else w.end_column
+        self.diagnostics.append(Diagnostic(w.file, w.line, w.column, w.end_line, end_column,
+                                           severity, code, message, help, tuple(related)))
 
     def where_of(self, where: Where | Span | None) -> Where:
         """A concrete location; without one, the device's first line."""

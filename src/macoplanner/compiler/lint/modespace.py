@@ -14,6 +14,7 @@ import itertools
 import operator
 from collections.abc import Iterator
 from dataclasses import dataclass
+from typing import Any
 
 from macoplanner.compiler.symbols import SymbolTable
 from macoplanner.ir_schema import expr as X
@@ -207,20 +208,20 @@ _OPS = {"==": operator.eq, "!=": operator.ne, "<": operator.lt, "<=": operator.l
         ">": operator.gt, ">=": operator.ge}
 
 
-def _cmp_op(a: float, op: str, b: float) -> bool:
+def _cmp_op(a: Any, op: str, b: Any) -> bool:
     return bool(_OPS[op](a, b))
 
 
-def evaluate(f: Formula, x: dict[str, Value]) -> bool:
+def evaluate(f: Formula, x: dict[str, Any]) -> bool:
     tag = f[0]
     if tag == "const":
         return f[1]
     if tag == "eq":
         return x[f[1]] == f[2]
     if tag == "cmp":
-        return _cmp_op(x[f[1]], f[2], f[3])  # type: ignore[arg-type]
+        return _cmp_op(x[f[1]], f[2], f[3])
     if tag == "cmp2":
-        return _cmp_op(x[f[1]], f[2], f[4] * x[f[3]] + f[5])  # type: ignore[operator]
+        return _cmp_op(x[f[1]], f[2], f[4] * x[f[3]] + f[5])
     if tag == "not":
         return not evaluate(f[1], x)
     if tag == "and":
@@ -302,20 +303,20 @@ def analyse(modes: dict[str, Formula], vars: dict[str, Var]) -> Analysis:
 def _analyse_z3(modes: dict[str, Formula], vars: dict[str, Var]) -> Analysis:
     import z3
 
-    zs: dict[str, object] = {}
+    zs: dict[str, Any] = {}
     solver = z3.Solver()
     for n, v in vars.items():
         if v.type == "bool":
             zs[n] = z3.Bool(n)
         elif v.type == "enum":
             zs[n] = z3.Int(n)
-            solver.add(zs[n] >= 0, zs[n] < len(v.values))  # type: ignore[operator]
+            solver.add(zs[n] >= 0, zs[n] < len(v.values))
         else:
             zs[n] = z3.Real(n)
             if v.range is not None:
-                solver.add(zs[n] >= v.range[0], zs[n] <= v.range[1])  # type: ignore[operator]
+                solver.add(zs[n] >= v.range[0], zs[n] <= v.range[1])
 
-    def enc(f: Formula) -> object:
+    def enc(f: Formula) -> Any:
         tag = f[0]
         if tag == "const":
             return z3.BoolVal(f[1])
@@ -337,7 +338,7 @@ def _analyse_z3(modes: dict[str, Formula], vars: dict[str, Var]) -> Analysis:
 
     encoded = {n: enc(f) for n, f in modes.items()}
 
-    def witness(goal: object) -> dict[str, Value] | None:
+    def witness(goal: Any) -> dict[str, Value] | None:
         solver.push()
         solver.add(goal)
         try:

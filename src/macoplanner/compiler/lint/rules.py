@@ -93,7 +93,9 @@ def _atom(lint: Lint, types: Types, text: str, where: Where) -> None:
     cond = _parse_atom(text)
     if isinstance(cond, str):
         lint.report("E004", where, f"the atom '{text}' is not a condition or action pattern",
-                    cond)
+                    f"{cond}; atoms are comparisons (load == OFF), boolean variables, modes "
+                    "and action patterns (press(C), toggle(C, V), rotate(C, *), move_to(C), "
+                    "wait)")
         return
     # Exact positions inside the atom when it is written in canonical form, else the atom.
     exact = where.line == where.end_line and _source_slice(lint, where) == text

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from macoplanner.compiler.lint.context import Lint
 from macoplanner.compiler.lint.types import Types, VType
+from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import model as M
 
 # Violation kinds a test may expect without naming an item (DESIGN.md §5, check report).
@@ -83,8 +84,9 @@ def check_tests(lint: Lint, types: Types) -> None:
                             "numbered from 1")
 
 
-def _given(lint: Lint, types: Types, t: M.SpecTest, name: str, value: object) -> None:
-    span = getattr(value, "span", None)
+def _given(lint: Lint, types: Types, t: M.SpecTest, name: str,
+           value: X.Ref | X.BoolLit | X.Quantity) -> None:
+    span = value.span
     region = t.span
     if span is not None and t.span is not None:
         region = t.span.model_copy(update={"end_line": span.line, "end_column": span.column})
@@ -94,10 +96,12 @@ def _given(lint: Lint, types: Types, t: M.SpecTest, name: str, value: object) ->
     if s is None or not settable or s.domain is None:
         pool = lint.symbols.names("state") + [c.name for c in lint.device.controls
                                               if lint.symbols.get(c.name).var]
-        lint.report("E010", where, f"undefined state variable '{name}'",
-                    lint.suggest(name, pool) or (
-                        f"'{name}' is a {s.kind}; given sets state variables" if s else None))
+        if s is None:
+            lint.report("E010", where, f"undefined state variable '{name}'",
+                        lint.suggest(name, pool))
+        else:
+            lint.report("E010", where, f"'{name}' is not a state variable",
+                        f"it is a {s.kind}; given sets state variables and control settings")
         return
     d = s.domain
-    types.fits(VType(d.type, d.values, d.unit, d.range, name), value,  # type: ignore[arg-type]
-               check_range=True)
+    types.fits(VType(d.type, d.values, d.unit, d.range, name), value, check_range=True)

@@ -14,6 +14,9 @@ Two kinds of manager live here:
 
 from __future__ import annotations
 
+import contextlib
+import gc
+from collections.abc import Iterator
 from typing import Any
 
 try:  # pragma: no cover - depends on how dd was built
@@ -27,6 +30,26 @@ except ImportError:  # pragma: no cover
 
 Function = Any  # dd's Function type differs per backend; both share the operations we use
 BDD = _dd.BDD
+
+
+@contextlib.contextmanager
+def gc_paused() -> Iterator[None]:
+    """Pause Python's cyclic garbage collector around BDD work.
+
+    dd.cudd wraps a fresh CUDD result in a Python object *before* taking a reference on it;
+    if that allocation triggers a cyclic collection which frees another wrapper of the same
+    node, CUDD counts the node dead and then sees it revived without reclaiming, and its next
+    garbage collection aborts ("dead count != deleted"). Reference-count frees never happen in
+    that window, so pausing the cyclic collector during our BDD operations (and not leaving
+    BDDs in reference cycles) closes it. Re-entrant; restores the previous state.
+    """
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
 
 
 def new_manager() -> Any:

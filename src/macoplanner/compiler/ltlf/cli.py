@@ -33,6 +33,14 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     """Register the `ltl` verb and its sub-verbs on an argparse subparsers object."""
     p = subparsers.add_parser("ltl", help="the LTLf engine: DFAs, trace checks, sat, equivalence",
                               description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    add_arguments(p)
+    return p
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The `ltl` sub-verbs, on the verb's own parser (the CLI builds only the invoked verb)."""
+    p.description = __doc__
+    p.formatter_class = argparse.RawTextHelpFormatter
     sub = p.add_subparsers(dest="ltl_verb", metavar="SUBVERB")
     d = sub.add_parser("dfa", help="print the minimal DFA of a formula")
     d.add_argument("formula", metavar="FORMULA")
@@ -49,7 +57,6 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     e.add_argument("formula1", metavar="F1")
     e.add_argument("formula2", metavar="F2")
     p.set_defaults(func=run, _ltl_parser=p)
-    return p
 
 
 def run(args: argparse.Namespace, out: TextIO | None = None, err: TextIO | None = None) -> int:

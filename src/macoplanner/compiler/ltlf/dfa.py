@@ -236,24 +236,34 @@ def _path(parent: dict[int, tuple[int, Letter]], s: int) -> list[Letter]:
 def diagram_guards(table: DDTable, ref: int) -> dict[int, Function]:
     """Guard BDD of each leaf below `ref`: the letters whose path ends there."""
     b = bdd_backend.guard_manager()
-    memo: dict[int, dict[int, Function]] = {}
-
-    def go(r: int) -> dict[int, Function]:
-        if r < 0:
-            return {~r: b.true}
-        got = memo.get(r)
-        if got is None:
+    with bdd_backend.gc_paused():
+        if ref < 0:
+            return {~ref: b.true}
+        memo: dict[int, dict[int, Function]] = {}
+        # children before parents: an explicit stack (no recursive closure, so no reference
+        # cycle keeps BDDs alive past the pause)
+        stack = [ref]
+        while stack:
+            r = stack[-1]
+            if r in memo:
+                stack.pop()
+                continue
             text, lo, hi = table.nodes[r]
+            pending = [c for c in (lo, hi) if c >= 0 and c not in memo]
+            if pending:
+                stack.extend(pending)
+                continue
+            stack.pop()
             x = bdd_backend.guard_var(text)
-            got = {}
-            for t, g in go(lo).items():
+            got: dict[int, Function] = {}
+            for t, g in (memo[lo] if lo >= 0 else {~lo: b.true}).items():
                 got[t] = ~x & g
-            for t, g in go(hi).items():
+            for t, g in (memo[hi] if hi >= 0 else {~hi: b.true}).items():
                 got[t] = (got[t] | (x & g)) if t in got else (x & g)
             memo[r] = got
-        return got
-
-    return go(ref)
+        out = memo[ref]
+        memo.clear()
+        return out
 
 
 # ------------------------------------------------------------------ compilation

@@ -20,33 +20,39 @@ Cube = tuple[tuple[str, bool], ...]
 def isop(u: Function) -> list[Cube]:
     """An irredundant sum-of-products cover of `u` (a guard-manager BDD), cubes as
     ((atom, polarity), ...) in variable order."""
-    b = bdd_backend.guard_manager()
-    memo: dict[tuple[Function, Function], tuple[list[Cube], Function]] = {}
+    with bdd_backend.gc_paused():
+        memo: dict[tuple[Function, Function], tuple[list[Cube], Function]] = {}
+        try:
+            return _isop(bdd_backend.guard_manager(), u, u, memo)[0]
+        finally:
+            memo.clear()
 
-    def go(lower: Function, upper: Function) -> tuple[list[Cube], Function]:
-        if lower == b.false:
-            return [], b.false
-        if upper == b.true:
-            return [()], b.true
-        key = (lower, upper)
-        got = memo.get(key)
-        if got is not None:
-            return got
-        top = lower if lower.level <= upper.level else upper
-        var = top.var
-        x = b.var(var)
-        l0, l1 = b.let({var: False}, lower), b.let({var: True}, lower)
-        u0, u1 = b.let({var: False}, upper), b.let({var: True}, upper)
-        c0, f0 = go(l0 & ~u1, u0)
-        c1, f1 = go(l1 & ~u0, u1)
-        rest = (l0 & ~f0) | (l1 & ~f1)
-        cs, fs = go(rest, u0 & u1)
-        cover = ([((var, False), *c) for c in c0] + [((var, True), *c) for c in c1] + cs)
-        result = (cover, (~x & f0) | (x & f1) | fs)
-        memo[key] = result
-        return result
 
-    return go(u, u)[0]
+def _isop(b: Any, lower: Function, upper: Function,
+          memo: dict[tuple[Function, Function], tuple[list[Cube], Function]]
+          ) -> tuple[list[Cube], Function]:
+    """Minato–Morreale: a cover c with lower <= c <= upper, and the function it denotes."""
+    if lower == b.false:
+        return [], b.false
+    if upper == b.true:
+        return [()], b.true
+    key = (lower, upper)
+    got = memo.get(key)
+    if got is not None:
+        return got
+    top = lower if lower.level <= upper.level else upper
+    var = top.var
+    x = b.var(var)
+    l0, l1 = b.let({var: False}, lower), b.let({var: True}, lower)
+    u0, u1 = b.let({var: False}, upper), b.let({var: True}, upper)
+    c0, f0 = _isop(b, l0 & ~u1, u0, memo)
+    c1, f1 = _isop(b, l1 & ~u0, u1, memo)
+    rest = (l0 & ~f0) | (l1 & ~f1)
+    cs, fs = _isop(b, rest, u0 & u1, memo)
+    cover = ([((var, False), *c) for c in c0] + [((var, True), *c) for c in c1] + cs)
+    result = (cover, (~x & f0) | (x & f1) | fs)
+    memo[key] = result
+    return result
 
 
 def cover_formula(cover: list[Cube]) -> ast.Formula:

@@ -21,6 +21,7 @@ guards: one traversal yields the state's letter diagram (`letters.DDTable`) dire
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 from macoplanner.compiler.ltlf import ast, bdd_backend, letters
@@ -179,45 +180,14 @@ class _Translation:
     def run(self) -> RawAutomaton:
         ws, b = self.ws, self.bdd
         self.next_past: dict[tuple[Function, ...], tuple[Function, ...]] = {}
-        table = letters.DDTable()
+        self.table = letters.DDTable()
         init = (~ws.last & self.cvar[self.f],) + self.initial_past()
-        ids: dict[tuple[Function, ...], int] = {init: 0}
-        keys: list[tuple[Function, ...]] = [init]
+        self.ids: dict[tuple[Function, ...], int] = {init: 0}
+        self.keys: list[tuple[Function, ...]] = [init]
+        self.memo: dict[tuple[Function, ...], int] = {}
         roots: list[int] = []
         accepting: list[bool] = []
-        last_level = ws.last_level
-        slot_text = self.slot_text
-        memo: dict[tuple[Function, ...], int] = {}
-        cof = bdd_backend.cofactors
-
-        def cut(funcs: tuple[Function, ...]) -> int:
-            r = memo.get(funcs)
-            if r is not None:
-                return r
-            lvl = min(u.level for u in funcs)
-            if lvl >= last_level:  # below the atom levels: a successor state
-                s = ids.get(funcs)
-                if s is None:
-                    s = ids[funcs] = len(keys)
-                    keys.append(funcs)
-                r = ~s
-            else:
-                var = None
-                lo: list[Function] = []
-                hi: list[Function] = []
-                for u in funcs:
-                    if u.level == lvl:
-                        var = u.var
-                        u0, u1 = cof(u)
-                        lo.append(u0)
-                        hi.append(u1)
-                    else:
-                        lo.append(u)
-                        hi.append(u)
-                r = table.mk(slot_text[var], cut(tuple(lo)), cut(tuple(hi)))
-            memo[funcs] = r
-            return r
-
+        keys = self.keys
         i = 0
         while i < len(keys):
             key = keys[i]
@@ -227,11 +197,52 @@ class _Translation:
             now = b.let({"last": False}, s_fun)
             nxt = b.let(sub, now) if now != ws.true and now != ws.false else now
             funcs = (nxt, *self.next_past[past]) if self.past else (nxt,)
-            roots.append(cut(funcs))
+            roots.append(self._cut(funcs))
             i += 1
-        return RawAutomaton(table, roots, accepting, self.atom_texts)
+        return RawAutomaton(self.table, roots, accepting, self.atom_texts)
+
+    def _cut(self, funcs: tuple[Function, ...]) -> int:
+        """Letter diagram of a successor tuple: branch on atom levels until every BDD's top
+        variable is `last` or a closure variable; those tuples are the successor states."""
+        memo = self.memo
+        r = memo.get(funcs)
+        if r is not None:
+            return r
+        lvl = min(u.level for u in funcs)
+        if lvl >= self.ws.last_level:
+            s = self.ids.get(funcs)
+            if s is None:
+                s = self.ids[funcs] = len(self.keys)
+                self.keys.append(funcs)
+            r = ~s
+        else:
+            var = None
+            lo: list[Function] = []
+            hi: list[Function] = []
+            for u in funcs:
+                if u.level == lvl:
+                    var = u.var
+                    u0, u1 = bdd_backend.cofactors(u)
+                    lo.append(u0)
+                    hi.append(u1)
+                else:
+                    lo.append(u)
+                    hi.append(u)
+            r = self.table.mk(self.slot_text[var], self._cut(tuple(lo)), self._cut(tuple(hi)))
+        memo[funcs] = r
+        return r
+
+
+_LOCK = threading.Lock()
 
 
 def translate(f: Formula) -> RawAutomaton:
-    """The (unminimized) DFA of `f` over non-empty traces."""
-    return _Translation(f).run()
+    """The (unminimized) DFA of `f` over non-empty traces.
+
+    Serialised by a lock: translations share one BDD workspace (see `bdd_backend`)."""
+    with _LOCK, bdd_backend.gc_paused():
+        t = _Translation(f)
+        try:
+            return t.run()
+        finally:
+            t.__dict__.clear()  # release every BDD now, while collection is paused

@@ -18,7 +18,8 @@ from macoplanner.ir_schema import model as M
 TYPES = ("proc", "safe", "param", "rel")
 _WORD = re.compile(r"[a-z0-9]+")
 _QUANTITY = re.compile(r"-?\d+(?:\.\d+)?\s*(?:hz|mw|w|v|s|sec|min|°c|degc|rpm|%|mm)\b", re.I)
-_STOP = frozenset("the a an to of and or then for on in at with is be it its this that".split())
+_STOP = frozenset({"the", "a", "an", "to", "of", "and", "or", "then", "for", "on", "in", "at",
+                   "with", "is", "be", "it", "its", "this", "that"})
 
 
 @dataclass(frozen=True)

@@ -51,7 +51,8 @@ class Encoder:
             self._model.max_seq_length = min(max_seq_length, limit)
         self.is_e5 = "e5" in Path(self.path).name.lower() or "e5" in model.lower()
         self.cache_dir = cache_dir if cache_dir is not None else default_cache_dir()
-        self.dim = int(self._model.get_sentence_embedding_dimension())
+        dim = getattr(self._model, "get_embedding_dimension", None)  # renamed in ST 5
+        self.dim = int(dim() if dim else self._model.get_sentence_embedding_dimension())
 
     @property
     def tokenizer(self) -> Any:

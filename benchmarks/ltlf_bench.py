@@ -1,0 +1,271 @@
+"""LTLf engine benchmark: translation time and DFA size against MONA and flloat.
+
+    .venv/bin/python benchmarks/ltlf_bench.py [--quick] [--no-flloat] [--json OUT.json]
+
+For each family and growing n it prints our translation time, MONA's (the `mona` process
+alone, on the WS1S program ltlf2dfa writes), their ratio, our minimal DFA's size and MONA's.
+MONA's automaton has a state 0 that reads a leading letter which is not part of the trace; the
+column `mona` counts the states reachable from where the trace starts (`mona.trace_states`),
+`raw` is MONA's own count. flloat's DFA construction is timed for small n only (it is
+exponential and slow), under a per-call time budget.
+
+Then trace-checking throughput: positions per second of a precompiled DFA (cached steps),
+of `ProductRunner` over the separate rules, and of the reference evaluator.
+
+`bench_rule_sets(formula_lists)` benchmarks arbitrary rule sets (e.g. the device specs'):
+each list is compiled rule by rule and as one conjunction, and compared with MONA.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import signal
+import statistics
+import sys
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+from macoplanner.compiler.ltlf import dfa as dfa_mod
+from macoplanner.compiler.ltlf import mona
+from macoplanner.compiler.ltlf.ast import And, Formula, has_past
+from macoplanner.compiler.ltlf.dfa import compile_dfa
+from macoplanner.compiler.ltlf.parser import parse_formula
+from macoplanner.compiler.ltlf.product import ProductRunner
+from macoplanner.compiler.ltlf.reference import holds
+
+
+def inv(n: int) -> str:
+    return " & ".join(f"G(p{i} -> X q{i})" for i in range(n))
+
+
+def resp(n: int) -> str:
+    return " & ".join(f"G(r{i} -> F g{i})" for i in range(n))
+
+
+def seq(n: int) -> str:
+    text = f"a{n - 1}"
+    for i in range(n - 2, -1, -1):
+        text = f"a{i} & X F({text})"
+    return f"F({text})"
+
+
+def prec(n: int) -> str:
+    return " & ".join(f"(!b{i} U a{i})" for i in range(n))
+
+
+def nxt(n: int) -> str:
+    return "X " * n + "a"
+
+
+FAMILIES: dict[str, tuple[Callable[[int], str], list[int], list[int]]] = {
+    # name: (generator, n values, n values with --quick)
+    "invariants G(p->Xq)": (inv, [1, 2, 4, 6, 8], [1, 2, 4]),
+    "response G(r->Fg)": (resp, [1, 2, 4, 6, 8], [1, 2, 4]),
+    "ordered F(a1 & X F(a2 ...))": (seq, [2, 4, 8, 12, 16], [2, 4, 8]),
+    "precedence !b U a (n conj.)": (prec, [1, 2, 4, 8], [1, 2, 4]),
+    "nested next X^n a": (nxt, [1, 2, 4, 8, 16, 32], [1, 4, 16]),
+}
+
+
+def time_ours(f: Formula, repeat: int = 3) -> tuple[float, int]:
+    """Median translation time (cache cleared each run) and the minimal DFA's size."""
+    times = []
+    d = None
+    for _ in range(repeat):
+        dfa_mod._compile.cache_clear()
+        t = time.perf_counter()
+        d = compile_dfa(f)
+        times.append(time.perf_counter() - t)
+    assert d is not None
+    return statistics.median(times), d.num_states
+
+
+def time_mona(f: Formula, repeat: int = 3, timeout: float = 120.0) -> tuple[float, int, int]:
+    """Median MONA process time, MONA's trace-automaton size, MONA's raw state count."""
+    times = []
+    m = None
+    for _ in range(repeat):
+        m = mona.compile_with_mona(f, timeout=timeout)
+        times.append(m.seconds)
+        if m.seconds > 5:  # one slow run is enough
+            break
+    assert m is not None
+    return statistics.median(times), m.trace_states, m.num_states
+
+
+class _Timeout(Exception):
+    pass
+
+
+def time_flloat(text_ltlf2dfa: str, budget_s: int) -> tuple[float, int] | None:
+    """flloat's DFA construction, or None when it exceeds the budget (SIGALRM)."""
+    from flloat.parser.ltlf import LTLfParser
+
+    def alarm(_sig: int, _frame: Any) -> None:
+        raise _Timeout
+
+    old = signal.signal(signal.SIGALRM, alarm)
+    signal.alarm(budget_s)
+    try:
+        f = LTLfParser()(text_ltlf2dfa)
+        t = time.perf_counter()
+        a = f.to_automaton()
+        return time.perf_counter() - t, len(a.states)
+    except _Timeout:
+        return None
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def bench_formula(name: str, n: int | str, f: Formula, *, use_flloat: bool,
+                  flloat_budget: int) -> dict[str, Any]:
+    ours_s, ours_n = time_ours(f)
+    row: dict[str, Any] = {"family": name, "n": n, "ours_s": ours_s, "ours_states": ours_n}
+    if mona.available():
+        try:
+            m_s, m_n, m_raw = time_mona(f)
+            row.update(mona_s=m_s, mona_states=m_n, mona_raw_states=m_raw,
+                       ratio=ours_s / m_s if m_s > 0 else float("inf"))
+        except Exception as e:  # timeouts, unsupported operators
+            row.update(mona_error=f"{type(e).__name__}: {e}")
+    if use_flloat:
+        got = time_flloat(mona.to_ltlf2dfa(f, {}), flloat_budget)
+        row.update(flloat_s=got[0] if got else None, flloat_states=got[1] if got else None)
+    return row
+
+
+def _fmt(v: Any, spec: str = ".4f") -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return format(v, spec)
+    return str(v)
+
+
+def print_table(rows: Sequence[dict[str, Any]], out: Any = sys.stdout) -> None:
+    head = (f"{'family':30} {'n':>4} {'ours s':>9} {'MONA s':>9} {'ours/MONA':>9} "
+            f"{'ours':>6} {'mona':>6} {'raw':>6} {'flloat s':>9} {'flloat':>6}")
+    print(head, file=out)
+    print("-" * len(head), file=out)
+    for r in rows:
+        print(f"{r['family'][:30]:30} {r['n']!s:>4} {_fmt(r['ours_s']):>9} "
+              f"{_fmt(r.get('mona_s')):>9} {_fmt(r.get('ratio'), '.2f'):>9} "
+              f"{r['ours_states']:>6} {_fmt(r.get('mona_states')):>6} "
+              f"{_fmt(r.get('mona_raw_states')):>6} {_fmt(r.get('flloat_s')):>9} "
+              f"{_fmt(r.get('flloat_states')):>6}", file=out)
+        if "mona_error" in r:
+            print(f"    MONA: {r['mona_error']}", file=out)
+
+
+def bench_families(quick: bool, use_flloat: bool, flloat_budget: int) -> list[dict[str, Any]]:
+    rows = []
+    for name, (gen, ns, qns) in FAMILIES.items():
+        flloat_ok = use_flloat
+        for n in (qns if quick else ns):
+            row = bench_formula(name, n, parse_formula(gen(n)), use_flloat=flloat_ok,
+                                flloat_budget=flloat_budget)
+            if flloat_ok and row.get("flloat_s") is None:
+                flloat_ok = False  # larger n would only time out again
+            rows.append(row)
+    return rows
+
+
+def bench_rule_sets(formula_lists: Sequence[Sequence[str]], *, use_flloat: bool = False,
+                    flloat_budget: int = 10, name: str = "rule set") -> list[dict[str, Any]]:
+    """Benchmark sets of rules (formula texts), e.g. a device spec's: each set as one
+    conjunction (against MONA when it is future-only), plus `separate_s`, the time to compile
+    its rules one by one (what the checker does)."""
+    rows = []
+    for k, rules in enumerate(formula_lists):
+        fs = [parse_formula(r) for r in rules]
+        dfa_mod._compile.cache_clear()
+        t = time.perf_counter()
+        for f in fs:
+            compile_dfa(f)
+        separate = time.perf_counter() - t
+        conj = fs[0]
+        for f in fs[1:]:
+            conj = And(conj, f)
+        label = f"{name} {k}"
+        if has_past(conj):
+            ours_s, ours_n = time_ours(conj)
+            row: dict[str, Any] = {"family": label, "n": len(fs), "ours_s": ours_s,
+                                   "ours_states": ours_n, "mona_error": "past operators"}
+        else:
+            row = bench_formula(label, len(fs), conj, use_flloat=use_flloat,
+                                flloat_budget=flloat_budget)
+        row["separate_s"] = separate
+        rows.append(row)
+    return rows
+
+
+def bench_throughput(n_traces: int = 2000, length: int = 50, seed: int = 7) -> dict[str, float]:
+    """Positions per second: precompiled DFA, ProductRunner over the 4 rules, reference."""
+    rng = random.Random(seed)
+    atoms = [f"p{i}" for i in range(4)] + [f"q{i}" for i in range(4)]
+    traces = [[frozenset(a for a in atoms if rng.random() < 0.3) for _ in range(length)]
+              for _ in range(n_traces)]
+    f = parse_formula(inv(4))
+    d = compile_dfa(f)
+    step = d.compiled_step()
+    positions = n_traces * length
+
+    t = time.perf_counter()
+    for tr in traces:
+        s = d.initial
+        for letter in tr:
+            s = step(s, letter)
+    dfa_rate = positions / (time.perf_counter() - t)
+
+    runner = ProductRunner([compile_dfa(f"G(p{i} -> X q{i})") for i in range(4)])
+    t = time.perf_counter()
+    for tr in traces:
+        runner.run(tr)
+    runner_rate = positions / (time.perf_counter() - t)
+
+    sample = traces[: max(1, n_traces // 20)]
+    t = time.perf_counter()
+    for tr in sample:
+        holds(f, tr)
+    ref_rate = len(sample) * length / (time.perf_counter() - t)
+    return {"dfa_positions_per_s": dfa_rate, "runner_positions_per_s": runner_rate,
+            "reference_positions_per_s": ref_rate}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="small n only")
+    ap.add_argument("--no-flloat", action="store_true", help="skip flloat")
+    ap.add_argument("--flloat-budget", type=int, default=20, help="seconds per flloat call")
+    ap.add_argument("--json", metavar="OUT", help="also write the results as JSON")
+    args = ap.parse_args(argv)
+    if not mona.available():
+        print("note: `mona` not found; MONA columns are empty", file=sys.stderr)
+    compile_dfa("G(warm -> X up)")  # first-use costs (BDD managers, grammar) out of the timings
+    use_flloat = not args.no_flloat
+    if use_flloat:
+        try:
+            import flloat  # noqa: F401
+        except ImportError:
+            use_flloat = False
+    rows = bench_families(args.quick, use_flloat, args.flloat_budget)
+    print_table(rows)
+    thr = bench_throughput(n_traces=500 if args.quick else 2000)
+    print()
+    print("trace checking, G(p_i -> X q_i) for 4 rules, traces of 50 positions:")
+    print(f"  precompiled DFA (cached steps): {thr['dfa_positions_per_s']:>12,.0f} positions/s")
+    print(f"  ProductRunner over 4 DFAs:      {thr['runner_positions_per_s']:>12,.0f} positions/s")
+    print(f"  reference evaluator:            {thr['reference_positions_per_s']:>12,.0f} "
+          "positions/s")
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump({"families": rows, "throughput": thr}, fh, indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

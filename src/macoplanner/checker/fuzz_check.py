@@ -1,0 +1,370 @@
+"""What `macoplanner fuzz` checks on each plan, and how a failing plan is made minimal.
+
+* differential: the optimized verifier and the reference verifier give the same outcome —
+  the same verdict and the same set of (kind, rule, step) violations, or both refuse the plan
+  as input, or both find the action model unexecutable;
+* extension: a violation of a prefix-closed check (precondition, safety, parameter, verify,
+  FSM, or an LTLf rule whose prefix is doomed before the terminal position) is still reported
+  at the same step when steps are appended;
+* minimality: the plan cut just before such a violation's step does not report it (for an
+  LTLf rule: not at an earlier step — the cut plan's own terminal position may legitimately
+  violate an invariant there);
+* renaming: writing the plan's quantities in other units (300 s as 5 min, 25 Hz as 0.025 kHz)
+  changes nothing. Only renamings that round-trip exactly through both verifiers' unit
+  conversions are used, so that float rounding is never mistaken for a bug.
+
+A failure is shrunk by delta debugging (ddmin) over the steps, then over the initial state,
+keeping whatever makes the same check fail.
+"""
+
+from __future__ import annotations
+
+import copy
+import random
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from macoplanner.ir_schema import units as U
+
+PREFIX_CLOSED = frozenset({"precondition", "safety", "parameter", "verify", "fsm"})
+RENAMES = ("s", "min", "h", "ms", "Hz", "kHz", "mHz", "rpm", "mW", "W", "kW", "degC", "K",
+           "degF", "deg", "rad", "V", "mV", "kV", "%", "bar", "kPa", "mm", "cm", "m", "A",
+           "mA")
+Plan = dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What one verifier made of a plan."""
+
+    kind: str  # result | input | spec | crash
+    verdict: str | None = None
+    triples: frozenset[tuple[str, str, int]] = frozenset()
+    message: str = ""
+
+    def signature(self) -> tuple[Any, ...]:
+        if self.kind == "result":
+            return (self.verdict, self.triples)
+        return (self.kind,)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"outcome": self.kind, "verdict": self.verdict,
+                "violations": [{"kind": k, "rule": r, "step": s}
+                               for k, r, s in sorted(self.triples, key=lambda t: (t[2], t))],
+                "message": self.message}
+
+
+@dataclass
+class Failure:
+    check: str  # differential | extension | minimality | renaming
+    message: str
+    plan: Plan
+    still_fails: Callable[[Plan], bool] = field(repr=False)
+    details: dict[str, Any] = field(default_factory=dict)
+
+
+class Checks:
+    """Both verifiers of one device and the checks that compare them."""
+
+    def __init__(self, device: Any, cd: Any) -> None:
+        from macoplanner.checker.reference import ReferenceVerifier
+        from macoplanner.checker.verify import Verifier
+
+        self.cd = cd
+        self.opt = Verifier(cd)
+        self.ref = ReferenceVerifier(device)
+
+    # -------------------------------------------------------------- running
+
+    def optimized(self, plan: Plan) -> Outcome:
+        from macoplanner.checker.plans import InputError
+        from macoplanner.checker.rollout import SpecModelError
+
+        try:
+            r = self.opt.run(plan)
+        except InputError as e:
+            return Outcome("input", message=str(e))
+        except SpecModelError as e:
+            return Outcome("spec", message=str(e))
+        except Exception as e:  # a crash of the verifier is a finding, not a fuzzer error
+            return Outcome("crash", message=f"{type(e).__name__}: {e}")
+        return Outcome("result", r.verdict, frozenset((f.kind, f.rule, f.step)
+                                                      for f in r.findings))
+
+    def reference(self, plan: Plan) -> tuple[Outcome, Any]:
+        from macoplanner.checker.reference import RefInputError, RefSpecError
+
+        try:
+            r = self.ref.run(plan)
+        except RefInputError as e:
+            return Outcome("input", message=str(e)), None
+        except RefSpecError as e:
+            return Outcome("spec", message=str(e)), None
+        except Exception as e:
+            return Outcome("crash", message=f"reference: {type(e).__name__}: {e}"), None
+        return Outcome("result", r.verdict, r.triples()), r
+
+    # -------------------------------------------------------------- the checks
+
+    def differential(self, plan: Plan) -> tuple[Failure | None, Outcome, Any]:
+        opt = self.optimized(plan)
+        ref, detail = self.reference(plan)
+        if opt.signature() == ref.signature():
+            return None, opt, detail
+
+        def still(p: Plan) -> bool:
+            return self.optimized(p).signature() != self.reference(p)[0].signature()
+
+        msg = difference(opt, ref)
+        return Failure("differential", msg, plan, still,
+                       {"optimized": opt.to_json(), "reference": ref.to_json()}), opt, detail
+
+    def closed(self, plan: Plan, opt: Outcome, detail: Any) -> list[tuple[str, str, int]]:
+        """The violations of `opt` that no extension of the plan can undo."""
+        n = len(plan["steps"])
+        out = []
+        for kind, rule, step in opt.triples:
+            if kind in PREFIX_CLOSED:
+                out.append((kind, rule, step))
+            elif kind == "ltl" and detail is not None and rule in detail.ltl:
+                pos, dead = detail.ltl[rule]
+                if dead and pos < n:
+                    out.append((kind, rule, step))
+        return sorted(out, key=lambda t: (t[2], t))
+
+    def extension(self, plan: Plan, opt: Outcome, detail: Any, tail: list[dict[str, Any]]
+                  ) -> Failure | None:
+        closed = self.closed(plan, opt, detail)
+        if not closed or not tail:
+            return None
+        longer = _extend(plan, tail)
+        got = self.optimized(longer)
+        missing = [v for v in closed if v not in got.triples]
+        if not missing:
+            return None
+        kind, rule, _ = missing[0]
+
+        def still(p: Plan) -> bool:
+            o = self.optimized(p)
+            _, d = self.reference(p)
+            vs = [v for v in self.closed(p, o, d) if v[:2] == (kind, rule)]
+            return bool(vs) and vs[0] not in self.optimized(_extend(p, tail)).triples
+
+        return Failure("extension", f"{kind} {rule} at step {missing[0][2]} is no longer "
+                       f"reported once {len(tail)} step(s) are appended", plan, still,
+                       {"appended": tail, "optimized": opt.to_json(),
+                        "extended": got.to_json()})
+
+    def minimality(self, plan: Plan, opt: Outcome, detail: Any) -> Failure | None:
+        for kind, rule, step in self.closed(plan, opt, detail):
+            bad = self._earlier(plan, kind, rule, step)
+            if bad is None:
+                continue
+
+            def still(p: Plan, kind: str = kind, rule: str = rule) -> bool:
+                o = self.optimized(p)
+                _, d = self.reference(p)
+                vs = [v for v in self.closed(p, o, d) if v[:2] == (kind, rule)]
+                return bool(vs) and self._earlier(p, kind, rule, vs[0][2]) is not None
+
+            return Failure("minimality", f"{kind} {rule} is reported at step {step}, but the "
+                           f"plan cut before that step already reports it at step {bad}",
+                           plan, still, {"optimized": opt.to_json()})
+        return None
+
+    def _earlier(self, plan: Plan, kind: str, rule: str, step: int) -> int | None:
+        cut = copy.deepcopy(plan)
+        cut["steps"] = cut["steps"][:step - 1]
+        got = self.optimized(cut)
+        for k, r, s in got.triples:
+            if (k, r) == (kind, rule) and (kind != "ltl" or s < step - 1):
+                return s
+        return None
+
+    def renaming(self, plan: Plan, opt: Outcome) -> Failure | None | bool:
+        """A failure, None (renaming changed nothing), or False (nothing to rename)."""
+        renamed = rename(plan, self.cd)
+        if renamed is None:
+            return False
+        got = self.optimized(renamed)
+        if got.signature() == opt.signature():
+            return None
+
+        def still(p: Plan) -> bool:
+            q = rename(p, self.cd)
+            return q is not None and self.optimized(q).signature() != \
+                self.optimized(p).signature()
+
+        return Failure("renaming", "writing the plan's quantities in other units changes the "
+                       f"outcome: {difference(opt, got)}", plan, still,
+                       {"renamed_plan": renamed, "optimized": opt.to_json(),
+                        "renamed": got.to_json()})
+
+
+
+
+def _extend(plan: Plan, tail: list[dict[str, Any]]) -> Plan:
+    out = copy.deepcopy(plan)
+    out["steps"] = out["steps"] + copy.deepcopy(tail)
+    return out
+
+
+def difference(a: Outcome, b: Outcome) -> str:
+    if a.kind != "result" or b.kind != "result":
+        return f"optimized: {a.kind} {a.message}".rstrip() + "; reference: " + \
+            f"{b.kind} {b.message}".rstrip()
+    only_a = sorted(a.triples - b.triples)
+    only_b = sorted(b.triples - a.triples)
+    parts = [f"optimized {a.verdict}, reference {b.verdict}"] if a.verdict != b.verdict else []
+    if only_a:
+        parts.append("only the optimized verifier reports " + ", ".join(
+            f"{k} {r} at {s}" for k, r, s in only_a))
+    if only_b:
+        parts.append("only the reference reports " + ", ".join(
+            f"{k} {r} at {s}" for k, r, s in only_b))
+    return "; ".join(parts) or "the outcomes differ"
+
+
+# ------------------------------------------------------------------ unit renaming
+
+
+def rename(plan: Plan, cd: Any) -> Plan | None:
+    """The plan with every renamable quantity written in another unit (None: nothing to
+    rename). Deterministic: the first unit of `RENAMES` that round-trips exactly."""
+    out = copy.deepcopy(plan)
+    changed = False
+    slots = {s.name: s for s in cd.symbols.slots}
+    for k, v in list(out["initial_state"].items()):
+        info = slots.get(k)
+        if info is None or info.type != "number" or info.unit is None:
+            continue
+        num = _parse_number(v)
+        if num is None:
+            continue
+        value = num[0] if num[1] is None else cd.units.convert(num[0], num[1], info.unit)
+        alt = _alternative(value, info.unit, info.unit, cd, skip=num[1])
+        if alt is not None:
+            out["initial_state"][k] = f"{_fmt(alt[0])} {alt[1]}"
+            changed = True
+    for step in out["steps"]:
+        if step.get("action") != "rotate" or not isinstance(step.get("value"), float | int) \
+                or isinstance(step.get("value"), bool) or step.get("unit") is None:
+            continue
+        c = cd.symbols.controls.get(step.get("target"))
+        if c is None:
+            continue
+        target = c.value_unit(cd.symbols.slots)
+        if target is None:
+            continue
+        value = cd.units.convert(float(step["value"]), step["unit"], target)
+        alt = _alternative(value, target, target, cd, skip=step["unit"])
+        if alt is not None:
+            step["value"], step["unit"] = alt
+            changed = True
+    return out if changed else None
+
+
+def _alternative(value: float, unit: str, target: str, cd: Any, skip: str | None
+                 ) -> tuple[float, str] | None:
+    for alt in RENAMES:
+        if alt in (unit, skip) or not U.is_unit(alt) or not U.same_dimension(alt, unit):
+            continue
+        try:
+            v2 = U.convert(value, unit, alt)
+            if U.convert(v2, alt, target) != value or cd.units.convert(v2, alt, target) != value:
+                continue
+        except (ValueError, U.UnitError):
+            continue
+        if repr(v2) == _fmt(v2) or float(_fmt(v2)) == v2:
+            return v2, alt
+    return None
+
+
+def _fmt(v: float) -> str:
+    return repr(float(v)) if not float(v).is_integer() else str(int(v))
+
+
+def _parse_number(v: Any) -> tuple[float, str | None] | None:
+    if isinstance(v, bool):
+        return None
+    if isinstance(v, int | float):
+        return float(v), None
+    if isinstance(v, str):
+        parts = v.split()
+        if 1 <= len(parts) <= 2:
+            try:
+                return float(parts[0]), parts[1] if len(parts) == 2 else None
+            except ValueError:
+                return None
+    return None
+
+
+# ------------------------------------------------------------------ shrinking
+
+
+def shrink(plan: Plan, still_fails: Callable[[Plan], bool], budget: int = 400) -> Plan:
+    """A plan that still fails with as few steps and initial-state entries as delta
+    debugging finds within `budget` checks."""
+    calls = [0]
+
+    def test(p: Plan) -> bool:
+        if calls[0] >= budget:
+            return False
+        calls[0] += 1
+        try:
+            return still_fails(p)
+        except Exception:  # a shrunk plan that breaks the check itself is not kept
+            return False
+
+    steps = _ddmin(plan["steps"], lambda s: test(_with(plan, steps=s)))
+    best = _with(plan, steps=steps)
+    for k in list(best["initial_state"]):
+        trial = _with(best, initial={x: v for x, v in best["initial_state"].items() if x != k})
+        if test(trial):
+            best = trial
+    return best
+
+
+def _with(plan: Plan, steps: list[Any] | None = None,
+          initial: dict[str, Any] | None = None) -> Plan:
+    out = copy.deepcopy(plan)
+    if steps is not None:
+        out["steps"] = copy.deepcopy(steps)
+    if initial is not None:
+        out["initial_state"] = dict(initial)
+    return out
+
+
+def _ddmin(items: list[Any], test: Callable[[list[Any]], bool]) -> list[Any]:
+    """Zeller's ddmin, then single removals until no step can go."""
+    if test([]):
+        return []
+    n = 2
+    while len(items) >= 2:
+        size = -(-len(items) // n)
+        chunks = [items[i:i + size] for i in range(0, len(items), size)]
+        for i, chunk in enumerate(chunks):
+            if test(chunk):
+                items, n = chunk, 2
+                break
+            rest = [x for j, c in enumerate(chunks) if j != i for x in c]
+            if test(rest):
+                items, n = rest, max(n - 1, 2)
+                break
+        else:
+            if n >= len(items):
+                break
+            n = min(len(items), 2 * n)
+    i = 0
+    while i < len(items):
+        trial = items[:i] + items[i + 1:]
+        if test(trial):
+            items = trial
+        else:
+            i += 1
+    return items
+
+
+def sample_tail(vocabulary: list[dict[str, Any]], rng: random.Random) -> list[dict[str, Any]]:
+    return [copy.deepcopy(rng.choice(vocabulary)) for _ in range(rng.randint(1, 3))]

@@ -1,0 +1,60 @@
+"""What the semantic checks of one device share: the IR, the checker's compiled model, the
+rule DFAs, the typed state space and the letter constraint (built on first use)."""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+from typing import Any
+
+from macoplanner.checker.compiled import CompiledDevice
+from macoplanner.checker.linked import LinkedDevice
+from macoplanner.compiler.lint.context import Lint
+from macoplanner.compiler.lint.source import Where
+from macoplanner.compiler.ltlf import DFA, ast
+from macoplanner.ir_schema import model as M
+
+
+@dataclass
+class DeviceContext:
+    device: M.Device
+    cd: CompiledDevice
+    lint: Lint
+    linked: LinkedDevice = field(init=False)
+    formulas: dict[str, ast.Formula] = field(default_factory=dict)
+    dfas: dict[str, DFA] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        from macoplanner.compiler.ltlf import LtlfSyntaxError, compile_dfa, parse_formula
+
+        self.linked = LinkedDevice(self.cd)
+        compiled = {r.name for r in self.cd.rules}
+        for r in self.device.rules:
+            if r.name not in compiled:
+                continue
+            try:
+                f = parse_formula(r.formula)
+            except LtlfSyntaxError:  # pragma: no cover - the compiler parsed it already
+                continue
+            self.formulas[r.name] = f
+            self.dfas[r.name] = compile_dfa(f)  # cached by formula in the LTLf engine
+
+    @functools.cached_property
+    def space(self) -> Any:
+        from macoplanner.compiler.lint.semantic_z3 import StateSpace
+
+        return StateSpace(self.cd.symbols)
+
+    @functools.cached_property
+    def letters(self) -> Any:
+        from macoplanner.compiler.lint.semantic_letters import build
+
+        return build(self.cd, self.space)
+
+    def device_name(self) -> Where | Any:
+        """The device's name in its first `device NAME {` line."""
+        return self.lint.name_at(self.device.span, self.device.name, after="device")
+
+    def where_text(self, item: M.Item) -> str:
+        s = item.span
+        return f"{s.file}:{s.line}" if s is not None else "?"

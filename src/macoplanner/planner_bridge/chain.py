@@ -1,0 +1,48 @@
+"""A proposer that hands over to another when the first gives up.
+
+The default of `macoplanner plan`: the manual's procedures first (they are what an operator
+would do), Fast Downward when no procedure fits the state. Once the first proposer answers
+`Infeasible` it is not asked again; every later attempt goes to the second, which starts
+afresh (feedback about the first one's plans is not about its own) and then gets the loop's
+feedback on its own candidates.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+class Fallback:
+    def __init__(self, first: Any, second: Any) -> None:
+        self.first = first
+        self.second = second
+        self.exhausted = False
+        self.second_started = False
+        self.handover: str | None = None  # why the first proposer gave up
+        self.name = f"{first.name}|{second.name}"
+        self.last_name: str | None = None
+        self.last_source: str | None = None
+        self.last_answer: str | None = None
+        self.last_prompt: str | None = None
+
+    def propose(self, task: Any, evidence: Any, feedback: Any) -> Any:
+        from macoplanner.planner_bridge.proposer import Infeasible
+
+        if not self.exhausted:
+            out = self._call(self.first, task, evidence, feedback)
+            if not isinstance(out, Infeasible):
+                return out
+            self.exhausted = True
+            self.handover = str(getattr(out, "reason", out))
+        fresh = feedback if self.second_started else None
+        self.second_started = True
+        return self._call(self.second, task, evidence, fresh)
+
+    def _call(self, p: Any, task: Any, evidence: Any, feedback: Any) -> Any:
+        self.last_name = p.name
+        try:
+            return p.propose(task, evidence, feedback)
+        finally:
+            self.last_source = getattr(p, "last_source", None)
+            self.last_answer = getattr(p, "last_answer", None)
+            self.last_prompt = getattr(p, "last_prompt", None)

@@ -1,0 +1,51 @@
+"""The `openai` proposer: any OpenAI-compatible chat-completions endpoint as a planner.
+
+Each call is one fresh user message — the planning prompt on the first attempt, the prompt
+the loop's feedback carries on later ones (the checker's localized repair prompt, or a
+baseline's weaker variant) — so the model has no memory across attempts or tasks beyond what
+the prompt states. Its answer goes through the strict parser of `output`: a valid plan is
+returned for verification, `INFEASIBLE` becomes `Infeasible`, anything else raises
+`InvalidOutput` (a rejected candidate whose reasons feed the next prompt). Nothing the model
+writes can skip verification: the loop verifies every plan this class returns.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+from macoplanner.planner_bridge.output import InfeasibleAnswer, InvalidOutput, parse_output
+from macoplanner.planner_bridge.session import Session
+
+
+class OpenAIProposer:
+    name = "openai"
+
+    def __init__(self, session: Session, chat: Any, *, rules: Sequence[str] = ()) -> None:
+        self.session = session
+        self.chat = chat  # llm.ChatClient (or any callable messages -> text)
+        self.rules = list(rules)  # natural-language safety rules put in the first prompt
+        self.last_answer: str | None = None
+        self.last_prompt: str | None = None
+
+    def first_prompt(self, task: Any, evidence: Any) -> str:
+        from macoplanner.planner_bridge.prompts import planning_prompt
+
+        return planning_prompt(task.instruction, self.session.state_text(), evidence.lines(),
+                               self.session.ir, rules=self.rules)
+
+    def propose(self, task: Any, evidence: Any, feedback: Any) -> Any:
+        from macoplanner.planner_bridge.proposer import Infeasible
+
+        prompt = self.first_prompt(task, evidence) if feedback is None else feedback.text
+        self.last_prompt, self.last_answer = prompt, None
+        answer = self.chat([{"role": "user", "content": prompt}])
+        self.last_answer = answer
+        try:
+            parsed = parse_output(answer, self.session.device, self.session.linked)
+        except InvalidOutput as e:
+            e.answer = answer
+            raise
+        if isinstance(parsed, InfeasibleAnswer):
+            return Infeasible(f"the model answered INFEASIBLE{': ' + parsed.reason if parsed.reason else ''}")
+        return parsed.model_copy(update={"initial_state": self.session.given_state()})

@@ -1,0 +1,65 @@
+"""The `scripted` proposer: plays candidate plans from files, one file per attempt.
+
+A `.json` file is a plan.json document (read and schema-checked up front: a broken file is
+bad input, exit 2); any other file is read as a model's answer and goes through the same
+strict parser as the `openai` proposer — so recorded LLM transcripts, malformed output
+included, can be replayed offline. When the files run out, the answer is `Infeasible`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from macoplanner.planner_bridge.output import InfeasibleAnswer, InvalidOutput, parse_output
+from macoplanner.planner_bridge.session import Session
+
+
+def read_script(paths: Sequence[str]) -> list[tuple[str, Any]]:
+    """(path, Plan or text) per file; the checker's `InputError` for unreadable/invalid JSON."""
+    from macoplanner.checker.plans import InputError, Issue, load_plan
+
+    out: list[tuple[str, Any]] = []
+    for p in paths:
+        if p.endswith(".json"):
+            plan, _ = load_plan(p)
+            out.append((p, plan))
+            continue
+        try:
+            out.append((p, Path(p).read_text(encoding="utf-8")))
+        except (OSError, UnicodeDecodeError) as e:
+            raise InputError([Issue("E100", f"cannot read {p}: {e}")], p) from None
+    return out
+
+
+class ScriptedProposer:
+    name = "scripted"
+
+    def __init__(self, session: Session, script: Sequence[tuple[str, Any]]) -> None:
+        self.session = session
+        self.script = list(script)
+        self.position = 0
+        self.last_answer: str | None = None
+        self.last_source: str | None = None
+
+    def propose(self, task: Any, evidence: Any, feedback: Any) -> Any:
+        from macoplanner.planner_bridge.proposer import Infeasible
+
+        if self.position >= len(self.script):
+            return Infeasible(f"the script has no more plans ({len(self.script)} played)")
+        path, item = self.script[self.position]
+        self.position += 1
+        self.last_source = path
+        if not isinstance(item, str):
+            self.last_answer = None
+            return item
+        self.last_answer = item
+        try:
+            parsed = parse_output(item, self.session.device, self.session.linked)
+        except InvalidOutput as e:
+            e.answer = item
+            raise
+        if isinstance(parsed, InfeasibleAnswer):
+            return Infeasible(f"{path}: INFEASIBLE{': ' + parsed.reason if parsed.reason else ''}")
+        return parsed.model_copy(update={"initial_state": self.session.given_state()})
