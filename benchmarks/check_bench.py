@@ -5,8 +5,8 @@
   step whose preconditions hold in the predicted state, so every plan is rolled out to its
   end (a random sequence would mostly stop at its first failing precondition and flatter the
   figure); their verdicts are reported too;
-* spec compile time: cold (parse + IR + units + DFAs, `--no-cache`) and cached (unpickling
-  the compiled model), each in a fresh process;
+* spec compile time (CPU seconds, imports included): cold (parse + IR + units + DFAs,
+  `--no-cache`) and cached (unpickling the compiled model), each in a fresh process;
 * cold start of `macoplanner check` (warm compile cache) against `python -c pass`, in the
   same run, as medians.
 
@@ -156,10 +156,11 @@ def main() -> int:
             rate, verdicts = throughput(linked, x0, plans, seconds)
             row[f"plans_per_s_{n}"] = round(rate)
             row[f"verdicts_{n}"] = verdicts
-        code = ("import sys,time;t=time.perf_counter();"
+        # CPU seconds of the fresh process, imports included (the machine may be shared)
+        code = ("import sys,time;t=time.process_time();"
                 "from macoplanner.checker.cache import load_devices;"
                 f"load_devices({str(folder)!r}, only={name!r}, use_cache=bool(int(sys.argv[1])));"
-                "print(time.perf_counter()-t)")
+                "print(time.process_time()-t)")
         cold = [float(subprocess.run([py, "-c", code, "0"], env=env, capture_output=True,
                                      text=True, check=True).stdout) for _ in range(2)]
         subprocess.run([py, "-c", code, "1"], env=env, capture_output=True, check=True)
@@ -170,7 +171,7 @@ def main() -> int:
         results["devices"][name] = row
         print(f"{name:12s} plans/s: " + "  ".join(
             f"{n} steps {row[f'plans_per_s_{n}']:>7,}" for n in (10, 20, 50, 200))
-            + f"   compile cold {row['compile_cold_s']:.2f} s, cached "
+            + f"   compile (cpu) cold {row['compile_cold_s']:.2f} s, cached "
             f"{row['compile_cached_s'] * 1000:.1f} ms")
     # cold start of the CLI, with a warm compile cache, against the bare interpreter
     name = sorted(devices)[0]

@@ -208,3 +208,26 @@ def test_verify_reports_the_predicted_values() -> None:
     f = r.findings[0]
     assert (f.kind, f.rule, f.step) == ("verify", "verify:LED_ON == OFF", 2)
     assert f.message == "verify(LED_ON == OFF) fails in the predicted state (engine == RUNNING)"
+
+
+def test_empty_plan_is_judged_on_its_initial_state() -> None:
+    assert run("generator", []).accepted
+    r = run("engine", [], {"engine": "RUNNING", "murphy_contact": "OPEN"})
+    assert rules_at(r) == {("ltl", "murphy_contact_required_to_run", 0)}
+    assert r.findings[0].message == "the plan ends with engine == RUNNING, murphy_contact == OPEN"
+
+
+def test_an_angle_turned_on_a_positional_control_changes_no_setting(tmp_path: Path) -> None:
+    cd = compile_text(tmp_path, """
+device toy {
+  state a: enum {OFF, ON} = OFF
+  control SW: switch {OFF, ON} { bind a  rotation 0 .. 90 deg }
+  control B: button
+  action rotate(SW, 30 deg) { set a = ON }
+}
+""")
+    r = run_compiled(cd, [step("rotate", "SW", 30, unit="deg"), step("verify", condition="a == ON")])
+    assert r.accepted, r.findings
+    r = run_compiled(cd, [step("rotate", "SW", "0.5 rad"), step("verify", condition="a == OFF")])
+    assert r.accepted, r.findings
+    assert r.rollout.steps[0].plan.text == "rotate(SW, 28.6478897565 deg)"

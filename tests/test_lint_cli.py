@@ -220,7 +220,7 @@ def test_summary_human(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
     monkeypatch.chdir(tmp_path)
     Path("m.md").write_text("The load is off or on.\n")
     Path("s.maco").write_text(SUMMARY_SPEC)
-    rc, out, _ = run(capsys, "s.maco", "--summary")
+    rc, out, _ = run(capsys, "s.maco", "--summary", "--no-semantic")
     assert (rc, out) == (0, SUMMARY_TABLE)
 
 

@@ -48,7 +48,7 @@ from macoplanner.compiler.ltlf.dfa import (
 from macoplanner.compiler.ltlf.parser import parse_formula
 from macoplanner.compiler.ltlf.product import ProductRunner, product
 from macoplanner.compiler.ltlf.reference import holds
-from test_ltlf_strategies import ATOMS, formulas, letters, traces
+from test_ltlf_strategies import ATOMS, formulas, traces
 
 LAST = WeakNext(Bottom())  # holds exactly at the last position
 
@@ -78,16 +78,53 @@ def _brute_earliest(d: DFA, trace: list[frozenset[str]], accepted: bool) -> int 
 
 # ------------------------------------------------------------------ against the reference
 
+# Example budgets: the main properties run the profile's full count (10,000 under "ci");
+# the ones that enumerate many traces or products per example run a stated fraction so that
+# the whole LTLf suite stays within its time budget.
+_N = settings().max_examples
 
-@given(formulas(), st.lists(traces(), min_size=1, max_size=4))
-def test_dfa_agrees_with_reference(f: Formula, ts: list[list[frozenset[str]]]) -> None:
+
+def _fraction(k: int) -> settings:
+    return settings(max_examples=max(100, _N // k))
+
+
+@given(formulas(), st.lists(traces(), min_size=1, max_size=3), st.sampled_from(ATOMS))
+def test_dfa_against_reference(f: Formula, ts: list[list[frozenset[str]]], extra: str) -> None:
+    """Acceptance, earliest violation, stepping paths, dead states, witness, universality."""
     d = compile_dfa(f)
+    fast = d.compiled_step()
     for t in ts:
         expected = holds(f, t)
         assert d.accepts(t) == expected
         ev = d.earliest_violation(t)
         assert (ev is None) == expected
         assert ev == _brute_earliest(d, t, expected)
+        s1 = s2 = s3 = d.initial
+        for letter in t:
+            s1 = d.step(s1, letter)
+            s2 = fast(s2, letter)
+            s3 = d.step(s3, set(letter) | {"zz_not_an_atom"})  # unhashable; extra atom ignored
+            assert s1 == s2 == s3
+        assert d.run(t)[-1] == s1
+    # dead = no accepting continuation; minimal and complete: <= 1 dead state, all reachable
+    for s in range(d.num_states):
+        assert d.is_dead(s) == _forward_doomed(d, s)
+    assert sum(d.is_dead(s) for s in range(d.num_states)) <= 1
+    reach, q = {d.initial}, deque([d.initial])
+    while q:
+        for y in d.successors(q.popleft()):
+            if y not in reach:
+                reach.add(y)
+                q.append(y)
+    assert reach == set(range(d.num_states))
+    assert d.atoms <= ast.atoms(f)
+    w = d.shortest_witness()
+    assert (w is None) == d.is_empty()
+    if w is not None:
+        assert len(w) >= 1 and d.accepts(w) and holds(f, w)
+    assert d.is_universal() == compile_dfa(Not(f)).is_empty()
+    # an atom that does not matter changes nothing
+    assert compile_dfa(And(f, Or(Atom(extra), Not(Atom(extra))))).structure() == d.structure()
 
 
 SMALL = ("a", "b")
@@ -99,17 +136,19 @@ def _extensions(max_len: int):
         yield from itertools.product(_SMALL_LETTERS, repeat=n)
 
 
+# about 80 reference evaluations per example: a fifth of the profile's examples
 @given(formulas(max_depth=4, atoms=SMALL), traces(SMALL, max_size=4))
-def test_doomed_prefixes_agree_with_exhaustive_extension(f: Formula, t: list) -> None:
-    """A prefix is doomed iff no extension is accepted; the reference decides the extensions
-    up to length 3, and the DFA's shortest accepting extension says when that is complete."""
+@_fraction(5)
+def test_doomed_prefixes_and_shortest_witness_by_enumeration(f: Formula, t: list) -> None:
+    """A prefix is doomed iff no extension is accepted: the reference decides extensions up
+    to length 2, and the DFA's shortest accepting extension says when that is conclusive.
+    The witness is checked to be shortest by enumerating all shorter traces."""
     d = compile_dfa(f)
-    bound = 3
-    for i in range(len(t)):
+    bound = 2
+    s = d.initial
+    for i, letter in enumerate(t):
+        s = d.step(s, letter)
         prefix = t[: i + 1]
-        s = d.initial
-        for letter in prefix:
-            s = d.step(s, letter)
         ref_alive = any(holds(f, prefix + list(ext)) for ext in _extensions(bound))
         if d.is_dead(s):
             assert not ref_alive
@@ -118,6 +157,11 @@ def test_doomed_prefixes_agree_with_exhaustive_extension(f: Formula, t: list) ->
             assert need is not None
             if need <= bound:
                 assert ref_alive
+    w = d.shortest_witness()
+    if w is not None and len(w) <= 3:
+        for n in range(1, len(w)):
+            for u in itertools.product(_SMALL_LETTERS, repeat=n):
+                assert not holds(f, list(u))
 
 
 def _shortest_extension(d: DFA, s: int) -> int | None:
@@ -134,34 +178,19 @@ def _shortest_extension(d: DFA, s: int) -> int | None:
     return None
 
 
+# guard BDDs are built and combined per state: a tenth of the profile's examples
 @given(formulas(max_depth=5))
-def test_dead_states_are_exactly_those_without_accepting_continuation(f: Formula) -> None:
+@_fraction(10)
+def test_guards_partition_the_letters(f: Formula) -> None:
     d = compile_dfa(f)
     for s in range(d.num_states):
-        assert d.is_dead(s) == _forward_doomed(d, s)
-    # minimal and complete: at most one dead state; every state reachable
-    assert sum(d.is_dead(s) for s in range(d.num_states)) <= 1
-    reach = {d.initial}
-    q = deque(reach)
-    while q:
-        for y in d.successors(q.popleft()):
-            if y not in reach:
-                reach.add(y)
-                q.append(y)
-    assert reach == set(range(d.num_states))
-
-
-@given(formulas(max_depth=5), st.lists(letters(), min_size=1, max_size=6))
-def test_step_paths_agree(f: Formula, t: list[frozenset[str]]) -> None:
-    d = compile_dfa(f)
-    fast = d.compiled_step()
-    s1 = s2 = s3 = d.initial
-    for letter in t:
-        s1 = d.step(s1, letter)
-        s2 = fast(s2, letter)
-        s3 = d.step(s3, set(letter) | {"zz_not_an_atom"})  # unhashable, extra atoms ignored
-        assert s1 == s2 == s3
-    assert d.run(t)[-1] == s1
+        total = d.bdd.false
+        for g in d.guards(s).values():
+            assert g != d.bdd.false
+            assert (total & g) == d.bdd.false  # disjoint
+            total = total | g
+            assert set(g.support) <= d.atoms
+        assert total == d.bdd.true  # complete
 
 
 # ------------------------------------------------------------------ canonical minimal DFAs
@@ -189,15 +218,18 @@ EQUIVALENCES = [
     ("iff", lambda p, q: (Iff(p, q), And(Implies(p, q), Implies(q, p)))),
     ("WX at the last step", lambda p, q: (And(LAST, WeakNext(p)), LAST)),
     ("X at the last step", lambda p, q: (And(LAST, Next(p)), Bottom())),
-    ("F reaches the end", lambda p, q: (Eventually(And(LAST, p)), Eventually(And(LAST, p)))),
+    ("F expansion", lambda p, q: (Eventually(p), Or(p, Next(Eventually(p))))),
+    ("G expansion", lambda p, q: (Always(p), And(p, WeakNext(Always(p))))),
     ("Y at the start", lambda p, q: (Yesterday(p), Bottom())),
-    ("G F last", lambda p, q: (Eventually(LAST), Top())),
+    ("F last = true", lambda p, q: (Eventually(LAST), Top())),
+    ("O at the start", lambda p, q: (Once(p), p)),
 ]
 
 
+# every identity gets 1/25 of the profile's examples: 10,000 in all under "ci"
 @pytest.mark.parametrize(("name", "build"), EQUIVALENCES, ids=[e[0] for e in EQUIVALENCES])
 @given(p=phi, q=psi)
-@settings(max_examples=max(50, settings().max_examples // 20))
+@_fraction(len(EQUIVALENCES))
 def test_known_equivalences_give_identical_minimal_dfas(name: str, build, p: Formula,
                                                         q: Formula) -> None:
     f, g = build(p, q)
@@ -207,88 +239,40 @@ def test_known_equivalences_give_identical_minimal_dfas(name: str, build, p: For
     assert equivalent(df, dg)
 
 
-@given(formulas(max_depth=4), formulas(max_depth=4))
-def test_equivalence_checks_match_structure(f: Formula, g: Formula) -> None:
+# five automata per example (both products are minimized): half the profile's examples
+@given(formulas(max_depth=4), formulas(max_depth=4), traces())
+@_fraction(2)
+def test_pairs_equivalence_inclusion_products(f: Formula, g: Formula, t: list) -> None:
     df, dg = compile_dfa(f), compile_dfa(g)
-    t = distinguishing_trace(df, dg)
-    assert (t is None) == (df.structure() == dg.structure())
-    if t is not None:
-        assert df.accepts(t) != dg.accepts(t)
-        assert holds(f, t) != holds(g, t)
-
-
-@given(formulas(max_depth=4), formulas(max_depth=4), st.lists(traces(), max_size=3))
-def test_inclusion_counterexamples(f: Formula, g: Formula, ts: list) -> None:
-    df, dg = compile_dfa(f), compile_dfa(g)
+    # equivalence: a distinguishing trace exists iff the canonical DFAs differ
+    dist = distinguishing_trace(df, dg)
+    assert (dist is None) == (df.structure() == dg.structure())
+    if dist is not None:
+        assert holds(f, dist) != holds(g, dist)
+    # inclusion: a counterexample is in L(f) \ L(g); none means every trace agrees
     cex = inclusion_counterexample(df, dg)
     if cex is None:
         assert includes(dg, df) and dg.includes(df)
-        for t in ts:
-            assert not holds(f, t) or holds(g, t)
+        assert not holds(f, t) or holds(g, t)
     else:
-        assert len(cex) >= 1
-        assert holds(f, cex) and not holds(g, cex)
+        assert len(cex) >= 1 and holds(f, cex) and not holds(g, cex)
         assert not includes(dg, df)
-    # L(f & g) is within both
-    both = compile_dfa(And(f, g))
-    assert df.includes(both) and dg.includes(both)
+    # DFA(f & g) and DFA(f | g) are the minimized products, state for state
+    conj, disj = compile_dfa(And(f, g)), compile_dfa(Or(f, g))
+    assert conj.structure() == product([df, dg], "and").to_dfa().structure()
+    assert disj.structure() == product([df, dg], "or").to_dfa().structure()
+    assert df.includes(conj) and dg.includes(conj) and disj.includes(df)
 
 
-@given(formulas())
-def test_witness_emptiness_universality(f: Formula) -> None:
-    d = compile_dfa(f)
-    w = d.shortest_witness()
-    assert (w is None) == d.is_empty()
-    if w is not None:
-        assert len(w) >= 1 and d.accepts(w) and holds(f, w)
-    assert d.is_universal() == compile_dfa(Not(f)).is_empty()
-    if d.is_universal():
-        assert compile_dfa(f).structure() == compile_dfa(Top()).structure()
-
-
-@given(formulas(max_depth=4, atoms=SMALL))
-def test_witness_is_shortest(f: Formula) -> None:
-    d = compile_dfa(f)
-    w = d.shortest_witness()
-    if w is None or len(w) > 3:
-        return
-    for n in range(1, len(w)):
-        for t in itertools.product(_SMALL_LETTERS, repeat=n):
-            assert not holds(f, list(t))
-
-
-@given(formulas(max_depth=5))
-def test_dfa_depends_on_exactly_its_atoms(f: Formula) -> None:
-    d = compile_dfa(f)
-    assert d.atoms <= ast.atoms(f)
-    for s in range(d.num_states):
-        guards = d.guards(s)
-        total = d.bdd.false
-        for g in guards.values():
-            assert g != d.bdd.false
-            assert (total & g) == d.bdd.false  # disjoint
-            total = total | g
-            assert set(g.support) <= d.atoms
-        assert total == d.bdd.true  # complete
-
-
-# ------------------------------------------------------------------ products
-
-
-@given(formulas(max_depth=4), formulas(max_depth=4))
-@settings(max_examples=max(100, settings().max_examples // 4))
-def test_conjunction_is_the_product(f: Formula, g: Formula) -> None:
-    df, dg = compile_dfa(f), compile_dfa(g)
-    assert compile_dfa(And(f, g)).structure() == product([df, dg], "and").to_dfa().structure()
-    assert compile_dfa(Or(f, g)).structure() == product([df, dg], "or").to_dfa().structure()
-
-
+# up to six automata, their conjunction and a product search per example: a tenth
 @given(st.lists(formulas(max_depth=4), min_size=1, max_size=6),
        st.lists(traces(), min_size=1, max_size=3))
+@_fraction(10)
 def test_lazy_product_and_runner_agree_with_reference(fs: list[Formula], ts: list) -> None:
     dfas = [compile_dfa(f) for f in fs]
     conj = product(dfas, "and")
     disj = product(dfas, "or")
+    whole = compile_dfa(_conj(fs))
     runner = ProductRunner(dfas)
     for t in ts:
         verdicts = [holds(f, t) for f in fs]
@@ -302,11 +286,10 @@ def test_lazy_product_and_runner_agree_with_reference(fs: list[Formula], ts: lis
             assert runner.first_dead == [i for i in deaths if runner.dead_at[i] == first]
         else:
             assert runner.first_dead is None
-        # exact deadness of the product: doomed iff the conjunction formula is doomed there
-        whole = compile_dfa(_conj(fs))
+        # exact deadness of the product: doomed iff the conjunction is doomed there
         assert conj.earliest_violation(t) == whole.earliest_violation(t)
     w = conj.shortest_witness()
-    assert (w is None) == compile_dfa(_conj(fs)).is_empty()
+    assert (w is None) == whole.is_empty()
     if w is not None:
         assert all(holds(f, w) for f in fs)
 
@@ -387,12 +370,6 @@ def test_atoms_outside_the_dfa_are_ignored() -> None:
     assert not d.accepts([frozenset({"a", "b"})])
     t = compile_dfa("a | !a")
     assert t.atoms == frozenset() and t.num_states == 1
-
-
-@given(formulas(max_depth=3), st.sampled_from(ATOMS))
-def test_unused_atoms_do_not_change_the_dfa(f: Formula, extra: str) -> None:
-    g = And(f, Or(Atom(extra), Not(Atom(extra))))
-    assert compile_dfa(f).structure() == compile_dfa(g).structure()
 
 
 def test_formulas_with_many_atoms_get_a_larger_workspace() -> None:

@@ -34,7 +34,7 @@ from macoplanner.compiler.ltlf.ast import (
     to_text,
 )
 from macoplanner.compiler.ltlf.parser import LtlfSyntaxError, parse_formula
-from test_ltlf_strategies import atom_texts, formulas, rich_leaves
+from test_ltlf_strategies import formulas, rich_leaves
 
 a, b, c = Atom("a"), Atom("b"), Atom("c")
 
@@ -196,17 +196,16 @@ def test_grammar_is_loaded_once_and_parsing_is_fast() -> None:
     assert time.perf_counter() - t < 3.0
 
 
-@given(formulas(leaves=rich_leaves))
-def test_to_text_round_trips(f: ast.Formula) -> None:
+@given(formulas(leaves=rich_leaves), st.integers(1, 50), st.integers(1, 80))
+def test_to_text_round_trips(f: ast.Formula, line: int, column: int) -> None:
     text = to_text(f)
-    assert parse_formula(text) == f
-    assert to_text(parse_formula(text)) == text
-
-
-@given(atom_texts)
-def test_atom_text_is_canonical(text: str) -> None:
-    f = parse_formula(text)
-    assert f == Atom(text)
+    g = parse_formula(text)
+    assert g == f
+    assert to_text(g) == text
+    # an enclosing file's offset moves spans and nothing else
+    h = parse_formula(text, line=line, column=column)
+    assert h == f
+    assert h.span is not None and (h.span.line, h.span.column) == (line, column)
 
 
 _FORMULA_CHARS = "abXWFGURYOHS!&|-><=()*, 0123456789.truefalse_\n\t\"'#%é\x00"
@@ -222,14 +221,6 @@ def test_parser_raises_only_syntax_errors(text: str) -> None:
         assert isinstance(e.expected, list)
     else:
         assert parse_formula(to_text(f)) == f
-
-
-@given(formulas(max_depth=4, leaves=rich_leaves), st.integers(1, 50), st.integers(1, 80))
-def test_offsets_shift_spans_only(f: ast.Formula, line: int, column: int) -> None:
-    text = to_text(f)
-    g = parse_formula(text, line=line, column=column)
-    assert g == f
-    assert g.span is not None and g.span.line == line and g.span.column >= column
 
 
 def test_subformulas_post_order() -> None:

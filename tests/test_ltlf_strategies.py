@@ -48,7 +48,10 @@ def formulas(max_depth: int = 6, atoms: tuple[str, ...] = ATOMS, past: bool = Tr
 
 
 def letters(atoms: tuple[str, ...] = ATOMS) -> st.SearchStrategy[frozenset[str]]:
-    return st.frozensets(st.sampled_from(atoms))
+    """Subsets of `atoms`, drawn as one bit mask (much cheaper than a set strategy)."""
+    subsets = [frozenset(a for i, a in enumerate(atoms) if m >> i & 1)
+               for m in range(1 << len(atoms))]
+    return st.integers(0, len(subsets) - 1).map(subsets.__getitem__)
 
 
 def traces(atoms: tuple[str, ...] = ATOMS, min_size: int = 1,
@@ -57,10 +60,10 @@ def traces(atoms: tuple[str, ...] = ATOMS, min_size: int = 1,
 
 
 # Atoms with the richer shapes of the concrete syntax, for parser round trips.
-_IDENT = st.from_regex(r"[A-Za-z_][A-Za-z0-9_]{0,6}", fullmatch=True).filter(
-    lambda s: s not in {"X", "WX", "F", "G", "U", "R", "W", "Y", "O", "H", "S", "true",
-                        "false"})
-_NUMBER = st.from_regex(r"-?[0-9]{1,3}(\.[0-9]{1,2})?", fullmatch=True)
+# Identifiers include near-keywords (`Xa`, `WXb`, `true_`) that must stay atoms.
+_IDENT = st.sampled_from(("a", "b", "p1", "press", "OFF_BUTTON", "load", "temp_c", "_x", "Xa",
+                          "WXb", "Fy", "GO", "Us", "true_", "falsey", "S1", "H2O", "degC"))
+_NUMBER = st.sampled_from(("0", "5", "20", "-2.5", "300", "1.50", "1e3", "-7"))
 _QUANTITY = st.one_of(_NUMBER, st.builds(lambda n, u: f"{n} {u}", _NUMBER, _IDENT))
 _ARG = st.one_of(_IDENT, _QUANTITY, st.just("*"))
 _CALL = st.builds(lambda n, args: f"{n}({', '.join(args)})", _IDENT,

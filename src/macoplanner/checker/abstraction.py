@@ -42,7 +42,7 @@ class Abstract:
 
     @property
     def has_unknown(self) -> bool:
-        return any(v is UNKNOWN for v in self.values)
+        return UNKNOWN in self.values
 
 
 class _Builder:

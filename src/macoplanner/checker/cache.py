@@ -21,7 +21,7 @@ from typing import Any
 
 from macoplanner.checker.compiled import CompiledDevice
 
-FORMAT = 6
+FORMAT = 7
 _PKG = Path(__file__).resolve().parent.parent  # src/macoplanner
 
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from macoplanner.checker import conditions as C
-from macoplanner.checker.patterns import PatternTable, key_text, pattern_key
+from macoplanner.checker.patterns import PatternTable, pattern_key
 from macoplanner.checker.symtab import ControlInfo, SlotInfo, Source, Symbols
 from macoplanner.checker.unitconv import UnitTable, build_table
 from macoplanner.checker.values import fmt_number
@@ -171,6 +171,20 @@ class CompiledDevice:
 # ------------------------------------------------------------------ compile
 
 
+def control_actions(c: Any) -> frozenset[str]:
+    """The primitives (besides move_to) an IR control accepts — lint's table (E017): press a
+    button, e-stop or key, toggle a positional control, rotate a knob, selector, key, or any
+    control with a rotation range; LEDs, displays, sensors and read-only controls none."""
+    from macoplanner.compiler.lint.types import FITS, PASSIVE_KINDS
+
+    if c.kind in PASSIVE_KINDS or c.readonly:
+        return frozenset()
+    acts = {p for p, kinds in FITS.items() if c.kind in kinds}
+    if c.geometry.rotation is not None:
+        acts.add("rotate")
+    return frozenset(acts)
+
+
 def source_of(item: Any) -> Source | None:
     p = getattr(item, "provenance", None)
     if p is None:
@@ -234,7 +248,6 @@ class _Compiler:
 
     # -- symbols
     def symbols(self) -> Symbols:
-        from macoplanner.compiler.lint.types import FITS, PASSIVE_KINDS
         from macoplanner.compiler.symbols import control_var
 
         d = self.device
@@ -249,15 +262,10 @@ class _Compiler:
         for c in d.controls:
             var = control_var(c)
             slot = index.get(var) if var is not None else None
-            acts = {p for p, kinds in FITS.items() if c.kind in kinds}
-            if c.geometry.rotation is not None:  # lint's rule: a control that turns
-                acts.add("rotate")
-            if c.kind in PASSIVE_KINDS or c.readonly:
-                acts = set()
             controls[c.name] = ControlInfo(
                 c.name, c.kind, slot, tuple(c.positions), c.unit,
                 tuple(c.range) if c.range else None, c.readonly, None, None,
-                shows=c.shows is not None, actions=frozenset(acts),
+                shows=c.shows is not None, actions=control_actions(c),
                 rot_unit=c.geometry.rotation_unit if c.geometry.rotation is not None else None)
         params: dict[str, tuple[float, str | None]] = {}
         targets: dict[str, int] = {}
@@ -740,10 +748,6 @@ def compile_device(device: Any) -> CompiledDevice:
     """Compile one IR device; raises `CompileError` with diagnostics if names or types do not
     resolve (lint reports the same problems, with more context)."""
     return _Compiler(device).compile()
-
-
-def pattern_text_of(cd: CompiledDevice, index: int) -> str:
-    return key_text(cd.patterns.keys[index])
 
 
 __all__ = ["CompileError", "CompiledDevice", "compile_device", "pattern_key"]

@@ -89,13 +89,11 @@ def _initial_state(plan: Any, device: Any) -> dict[str, Any]:
 
 
 def _library(device: Any) -> list[str]:
-    from macoplanner.compiler.lint.types import FITS, PASSIVE_KINDS
+    from macoplanner.checker.compiled import control_actions
     from macoplanner.ir_schema import expr as X
 
     def fits(c: Any, prim: str) -> bool:
-        if c.kind in PASSIVE_KINDS or c.readonly:
-            return False
-        return c.kind in FITS[prim] or (prim == "rotate" and c.geometry.rotation is not None)
+        return prim in control_actions(c)
 
     states = {s.name: s for s in device.states}
     press = [c.name for c in device.controls if fits(c, "press")]

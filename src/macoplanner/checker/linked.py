@@ -212,7 +212,10 @@ class View:
         builtin = None
         if a.primitive in ("toggle", "rotate") and a.target in sym.controls:
             slot = sym.controls[a.target].slot
-            if slot is not None:
+            # the setting changes to a position, or to a number for a numeric setting; an
+            # angle turned on a positional control (its rotation geometry) is no setting
+            if slot is not None and (isinstance(a.value, str)
+                                     == (sym.slots[slot].type == "enum")):
                 builtin = (slot, a.value)
         effects = tuple(x for r in rules for x in self._effects(r.effects))
         fsm = tuple(self._table(f.transitions, bits) for f in cd.fsms)

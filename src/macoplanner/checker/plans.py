@@ -215,7 +215,11 @@ def normalize_one(linked: LinkedDevice, prim: str, target: str | None, value: An
         return Action("press", target)
     vpath = (*path, "value")
     positions = c.positions or (sym.slots[c.slot].values if c.slot is not None else ())
-    if prim == "toggle" or positions:
+    # an angle turned on a positional control that also has a rotation range (lint allows
+    # rotate there): no setting changes, patterns may still match the angle
+    numeric = not isinstance(value, str) or _number(value) is not None
+    turned = prim == "rotate" and c.rot_unit is not None and numeric and bool(positions)
+    if (prim == "toggle" or positions) and not turned:
         if unit is not None:
             raise InputError([Issue("E105", f"{target} takes a position, so no unit",
                                     (*path, "unit"))])
@@ -260,9 +264,6 @@ def _number(value: Any) -> tuple[float, str | None] | None:
 
 def verify_condition(linked: LinkedDevice, condition: Any, path: JsonPath) -> str:
     """Parse (if text) and lower a verify condition; register it; return its canonical text."""
-    from macoplanner.checker.conditions import Lowerer, LowerError
-    from macoplanner.ir_schema import expr as X
-
     cpath = (*path, "condition")
     if isinstance(condition, str):
         known = linked.cd.verify_table.get(condition)
@@ -281,6 +282,9 @@ def verify_condition(linked: LinkedDevice, condition: Any, path: JsonPath) -> st
                                     cpath, d.help)]) from None
     else:
         expr = condition
+    from macoplanner.checker.conditions import Lowerer, LowerError
+    from macoplanner.ir_schema import expr as X
+
     text = X.to_text(expr)
     if text not in linked.verify_conds:
         cd = linked.cd

@@ -92,6 +92,7 @@ class ReferenceVerifier:
                     self.atoms[text] = parse_condition(text)
         self.limits = self._limits()
         self.fsm_modes = {f.name: _fsm_modes(f) for f in device.fsms}
+        self._conditions: dict[str, Any] = {}
 
     # -------------------------------------------------------------- limits
 
@@ -201,6 +202,15 @@ class ReferenceVerifier:
         return Act("rotate", c.name, value, unit)
 
     def _condition(self, text: Any) -> Any:
+        """A verify condition, parsed and checked (parsed once per text)."""
+        if isinstance(text, str) and text in self._conditions:
+            return self._conditions[text]
+        e = self._parse_condition(text)
+        if isinstance(text, str):
+            self._conditions[text] = e
+        return e
+
+    def _parse_condition(self, text: Any) -> Any:
         from macoplanner.grammar.diagnostics import SpecError
         from macoplanner.grammar.parser import parse_condition
 

@@ -178,9 +178,6 @@ class Model:
 
     def _reads_state(self, o: Any) -> bool:
         return isinstance(o, X.Ref) and self.setting(o.name) is not None
-        if op not in ("==", "!="):
-            raise RefError(f"'{op}' needs numbers: {X.to_text(e)}")
-        return (lv == rv) == (op == "==")
 
     def operand(self, o: Any, x: State, act: Act | None, other: Any = None
                 ) -> tuple[str, Any, str | None]:

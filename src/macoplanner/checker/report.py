@@ -139,7 +139,8 @@ def render_sarif(result: CheckResult, plan_file: str, plan_text: str | None) -> 
             rules[f.rule] = {
                 "id": f.rule,
                 "name": f.rule,
-                "shortDescription": {"text": f"{f.kind}: {f.formula or f.rule}"},
+                "shortDescription": {"text": f"{f.kind} check {f.rule}"},
+                "fullDescription": {"text": f.formula or f.rule},
                 "defaultConfiguration": {"level": "error"},
             }
         line, col = pos.get(("steps", f.step - 1), pos.get(("steps",), (1, 1)))

@@ -78,12 +78,6 @@ class Rollout:
     def final(self) -> list[Any]:
         return self.steps[-1].after if self.steps else self.x0
 
-    def state_before(self, step: int) -> list[Any]:
-        """The pre-action state of 1-based `step` (x_{step-1})."""
-        if step <= 1:
-            return self.x0
-        return self.steps[step - 2].after
-
 
 def rollout(view: View, actions: list[Action], x0: list[Any],
             reasons: dict[str, str] | None = None) -> Rollout:
@@ -152,7 +146,7 @@ def rollout(view: View, actions: list[Action], x0: list[Any],
         # x0 need not be a fixpoint; every later state is, so a step that changes nothing
         # cannot make an auto fire
         if has_autos and (ns is not s or k == 1):
-            ns = (_fixpoint3 if three else _fixpoint2)(view, ns, autos, out, k)
+            ns = (_fixpoint3 if three else _fixpoint2)(view, ns, autos, out, k, s)
         steps.append(StepTrace(p, s, after_action, autos, written))
         s = ns
     return r
@@ -164,7 +158,8 @@ def _conflict(view: View, what: str, slot: int, detail: str) -> SpecModelError:
 
 
 def effects2(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tuple[Any, ...],
-             view: View, out: Findings, step: int, what: str) -> list[Any]:
+             view: View, out: Findings, step: int, what: str,
+             pre: list[Any] | None = None) -> list[Any]:
     """Simultaneous effects, evaluated on `s`, written over `base` (s with the built-in
     effect) — two-valued. Returns `base` itself when no value changes."""
     new = base
@@ -194,13 +189,13 @@ def effects2(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tuple[A
         limits = view.limits
         for slot in ops:
             if slot in limits:
-                _limits(out, view, step, s, slot, new[slot], what)
+                _limits(out, view, step, pre or s, slot, new[slot], what)
     return new
 
 
 def effects3(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tuple[Any, ...],
              certain: bool | None, view: View, out: Findings, step: int,
-             what: str) -> tuple[list[Any], frozenset[int]]:
+             what: str, pre: list[Any] | None = None) -> tuple[list[Any], frozenset[int]]:
     """`effects2` in three-valued logic. Also returns the slots written, which matter when
     values are unknown: an unknown value that is written may have changed. An effect whose
     `when` is unknown (or, `certain` None, an auto whose trigger is unknown) makes the value
@@ -244,7 +239,7 @@ def effects3(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tuple[A
     if new is not base:
         for slot in (*assigned, *deltas):
             if slot in view.limits:
-                _limits(out, view, step, s, slot, new[slot], what)
+                _limits(out, view, step, pre or s, slot, new[slot], what)
     return new, frozenset((*assigned, *deltas))
 
 
@@ -267,7 +262,7 @@ def _too_many(view: View, autos: list[Any], step: int) -> SpecModelError:
 
 
 def _fixpoint2(view: View, s: list[Any], autos: list[tuple[int, list[Any], frozenset[int]]],
-               out: Findings, step: int) -> list[Any]:
+               out: Findings, step: int, pre: list[Any]) -> list[Any]:
     """Fire autos to a fixpoint (two-valued): `first_auto(s, i)`, generated, is the first
     auto from index i on whose trigger holds."""
     first = view.first_auto
@@ -285,10 +280,11 @@ def _fixpoint2(view: View, s: list[Any], autos: list[tuple[int, list[Any], froze
                 for slot in hits:
                     lo, hi = env[slot]
                     if not lo <= new[slot] <= hi:
-                        _limits(out, view, step, s, slot, new[slot], f"auto {table[i][2].name}")
+                        _limits(out, view, step, pre, slot, new[slot],
+                                f"auto {table[i][2].name}")
         else:
             new = effects2(table[i][1], s, s, NO_ACTION, view, out, step,
-                           f"auto {table[i][2].name}")
+                           f"auto {table[i][2].name}", pre)
         if new is s:
             i = first(s, i + 1)
             continue
@@ -302,7 +298,7 @@ def _fixpoint2(view: View, s: list[Any], autos: list[tuple[int, list[Any], froze
 
 
 def _fixpoint3(view: View, s: list[Any], autos: list[tuple[int, list[Any], frozenset[int]]],
-               out: Findings, step: int) -> list[Any]:
+               out: Findings, step: int, pre: list[Any]) -> list[Any]:
     """Fire autos to a fixpoint (three-valued). An auto that writes an unknown value without
     provably changing it may still have changed it: it is recorded once (as a micro-step for
     the FSM replay) but does not restart the search."""
@@ -314,7 +310,7 @@ def _fixpoint3(view: View, s: list[Any], autos: list[tuple[int, list[Any], froze
             if w is False:
                 continue
             new, written = effects3(effects, s, s, NO_ACTION, None if w is None else True,
-                                    view, out, step, f"auto {auto.name}")
+                                    view, out, step, f"auto {auto.name}", pre)
             if new is s:
                 if i not in maybe and any(s[slot] is UNKNOWN for slot in written):
                     maybe.add(i)

@@ -42,8 +42,11 @@ class ControlInfo:
     rot_unit: str | None = None  # unit of a rotation without a setting (twisting an e-stop)
 
     def value_unit(self, slots: tuple[SlotInfo, ...]) -> str | None:
-        """The unit a rotate value is normalized to: the setting's, else the rotation's."""
-        return slots[self.slot].unit if self.slot is not None else self.rot_unit
+        """The unit a rotate value is normalized to: a numeric setting's, else the
+        rotation's (an angle turned on a control whose setting is not a number)."""
+        if self.slot is not None and slots[self.slot].type == "number":
+            return slots[self.slot].unit
+        return self.rot_unit
 
 
 @dataclass

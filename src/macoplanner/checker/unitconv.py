@@ -43,11 +43,18 @@ class UnitTable:
 
     def convert(self, value: float, from_unit: str | None, to_unit: str | None) -> float:
         scale, offset = self.affine(from_unit, to_unit)
-        return scale * value + offset
+        return _tidy(scale * value + offset) if (scale, offset) != (1.0, 0.0) else value
 
     def convert_delta(self, value: float, from_unit: str | None, to_unit: str | None) -> float:
         """A difference (a tolerance): the offset of affine units does not apply."""
-        return self.affine(from_unit, to_unit)[0] * value
+        scale = self.affine(from_unit, to_unit)[0]
+        return _tidy(scale * value) if scale != 1.0 else value
+
+
+def _tidy(x: float) -> float:
+    """Drop the rounding noise of an affine conversion (86 degF is 30 degC, not
+    29.99999999999895): 12 significant digits, far below any panel's resolution."""
+    return float(f"{x:.12g}")
 
 
 def build_table(spec_units: Iterable[str | None]) -> UnitTable:

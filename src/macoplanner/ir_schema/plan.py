@@ -90,7 +90,13 @@ class DeviceMemory(_Doc):
     now: float | None = Field(default=None, description="reference time for staleness")
 
 
-class Source(_Doc):
+class _Report(BaseModel):
+    """Output documents: read back from JSON (lists for tuples), so not strict."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+class Source(_Report):
     file: str
     lines: tuple[int, int]
     quote: str | None = None
@@ -99,7 +105,7 @@ class Source(_Doc):
 ViolationKind = Literal["ltl", "safety", "fsm", "precondition", "parameter", "verify"]
 
 
-class Violation(_Doc):
+class Violation(_Report):
     kind: ViolationKind
     rule: str
     step: int = Field(description="1-based index of the offending step")
@@ -109,7 +115,7 @@ class Violation(_Doc):
     source: Source | None = None
 
 
-class CheckReport(_Doc):
+class CheckReport(_Report):
     verdict: Literal["accepted", "rejected"]
     device: str
     violations: list[Violation] = []

@@ -281,24 +281,31 @@ def _proposer(args: argparse.Namespace, session: Any, goal: Any, matched: str | 
         return ScriptedProposer(session, script), "scripted"
     if args.proposer == "procedure":
         return ProcedureProposer(session, preferred, goal), "procedure"
-    fd = _fast_downward(session)
+    fd = _fast_downward(list(args.specs))
     if args.proposer == "fast-downward":
         return fd, "fast-downward"
     from macoplanner.planner_bridge.chain import Fallback
+    from macoplanner.planner_bridge.procedure import PrerequisiteProposer
 
-    return (Fallback(ProcedureProposer(session, preferred, goal), fd),
-            "procedure, then fast-downward")
+    # The manual's procedures first; then the matching procedure behind a planned prefix
+    # that reaches its precondition; then Fast Downward straight to the goal.
+    first = Fallback(ProcedureProposer(session, preferred, goal),
+                     PrerequisiteProposer(session, matched, fd, goal))
+    return Fallback(first, fd), "procedure, then fast-downward"
 
 
-def _fast_downward(session: Any) -> Any:
-    from macoplanner.planner_bridge.fast_downward import FastDownwardProposer
-
-    return FastDownwardProposer(session.verifier.compiled, session.ir)
+def _fast_downward(specs: list[str]) -> Any:
+    try:
+        from macoplanner.planner_bridge.fast_downward import FastDownwardProposer
+    except ImportError as e:
+        raise _Usage(f"the fast-downward proposer is not available ({e}); pip install "
+                     "'macoplanner[pddl]'") from None
+    return FastDownwardProposer(specs)
 
 
 def _task(session: Any, instruction: str, goal: Any) -> Any:
     from macoplanner.planner_bridge.proposer import ProposalTask
 
-    return ProposalTask(instruction=instruction, device=session.device,
+    return ProposalTask(device=session.device, instruction=instruction,
                         initial_state=session.given_state(),
-                        goal=goal.condition if goal is not None else None)
+                        goal=goal.text if goal is not None else None)

@@ -10,7 +10,6 @@ retrievers are memoized per process: loading the model dominates a run's start-u
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -56,27 +55,35 @@ def retriever(session: Session, enc: Any) -> Any:
     return hit
 
 
-@dataclass
-class EvidenceSet:
-    """The evidence a proposer sees, and how it was obtained."""
+class EvidenceSet(list[Any]):
+    """E_t: the retrieved items (`retrieval.pipeline.Retrieved`, best first) — a list, as the
+    `Proposer` protocol has it — and how they were obtained."""
 
-    items: list[Any]  # retrieval.pipeline.Retrieved, best first
-    config: str
-    decomposer: str
-    demands: Mapping[str, list[str]] = field(default_factory=dict)
-    procedure_similarity: dict[str, float] = field(default_factory=dict)
+    def __init__(self, items: Sequence[Any], config: str, decomposer: str,
+                 demands: Mapping[str, list[str]] | None = None,
+                 procedure_similarity: dict[str, float] | None = None) -> None:
+        super().__init__(items)
+        self.config = config
+        self.decomposer = decomposer
+        self.demands = dict(demands or {})
+        self.procedure_similarity = dict(procedure_similarity or {})
+
+    @property
+    def items(self) -> list[Any]:
+        return list(self)
 
     def lines(self) -> list[str]:
-        """One line per item for prompts: type, id, the item's text, where the manual says it."""
-        return [line_of(r.evidence) for r in self.items]
-
-    def procedures(self) -> list[str]:
-        return [r.evidence.id for r in self.items if r.evidence.type == "proc"]
+        return evidence_lines(self)
 
     def to_json(self) -> list[dict[str, Any]]:
         return [{"id": r.evidence.id, "type": r.evidence.type, "score": round(r.score, 4),
                  "similarity": round(r.similarity, 4), "file": r.evidence.file,
-                 "lines": list(r.evidence.lines), "text": r.evidence.text} for r in self.items]
+                 "lines": list(r.evidence.lines), "text": r.evidence.text} for r in self]
+
+
+def evidence_lines(evidence: Sequence[Any]) -> list[str]:
+    """One line per item for prompts: type, the item's text, where the manual says it."""
+    return [line_of(getattr(r, "evidence", r)) for r in evidence]
 
 
 def line_of(e: Any) -> str:

@@ -27,6 +27,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from macoplanner.planner_bridge.evidence import evidence_lines
 from macoplanner.planner_bridge.goal import Goal
 from macoplanner.planner_bridge.session import Session
 
@@ -62,8 +63,9 @@ CONFIGS: dict[str, LoopConfig] = {c.name: c for c in (
 
 @dataclass(frozen=True)
 class Feedback:
-    """What the proposer gets for its next attempt: `text` is the full prompt for a language
-    model; `report` the checker's report when the feedback is a localized repair request."""
+    """The loop's record of a feedback turn. Proposers receive `text` (the `Proposer`
+    protocol's `feedback: str`): the full prompt for a language model; `report` is the
+    checker's report when the feedback is a localized repair request."""
 
     kind: FeedbackKind
     text: str
@@ -182,7 +184,7 @@ class Turns:
         from macoplanner.checker.feedback import repair_prompt
 
         text = repair_prompt(c.report, c.plan, self.session.ir, goal=self._goal_text(),
-                             evidence=self.evidence.lines())
+                             evidence=evidence_lines(self.evidence))
         return Feedback("repair", text, c.attempt, c.plan, c.report)
 
     def invalid(self, c: Candidate) -> Feedback:
@@ -191,21 +193,22 @@ class Turns:
         answer = c.answer if c.answer is not None else "(no answer)"
         problems = c.problems or [c.reason]
         text = invalid_prompt(self._goal_text(), self.session.state_text(),
-                              self.evidence.lines(), self.session.ir, answer, problems)
+                              evidence_lines(self.evidence), self.session.ir, answer, problems)
         return Feedback("invalid", text, c.attempt, c.plan)
 
     def failure(self, c: Candidate) -> Feedback:
         from macoplanner.planner_bridge.prompts import failure_prompt
 
         text = failure_prompt(self.instruction, self.session.state_text(),
-                              self.evidence.lines(), self.session.ir, c.plan, rules=self.rules)
+                              evidence_lines(self.evidence), self.session.ir, c.plan,
+                              rules=self.rules)
         return Feedback("failure", text, c.attempt, c.plan)
 
     def self_refine(self, c: Candidate) -> Feedback:
         from macoplanner.planner_bridge.prompts import self_refine_prompt
 
         text = self_refine_prompt(self.instruction, self.session.state_text(),
-                                  self.evidence.lines(), self.session.ir, c.plan,
+                                  evidence_lines(self.evidence), self.session.ir, c.plan,
                                   rules=self.rules)
         return Feedback("self-refine", text, c.attempt, c.plan)
 
@@ -241,8 +244,8 @@ def attempt(proposer: Any, task: Any, evidence: Any, feedback: Feedback | None, 
         c.source = getattr(proposer, "last_source", None)
         return c
 
-    try:
-        out = proposer.propose(task, evidence, feedback)
+    try:  # the shared protocol: feedback is the prompt text of the next turn
+        out = proposer.propose(task, evidence, feedback.text if feedback is not None else None)
     except InvalidOutput as e:
         return extras(Candidate(k, name, "invalid", reason="the answer is not a valid plan",
                                 problems=list(e.problems), answer=e.answer, feedback=kind))

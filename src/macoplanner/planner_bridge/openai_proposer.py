@@ -14,7 +14,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from macoplanner.ir_schema.plan import Plan
 from macoplanner.planner_bridge.output import InfeasibleAnswer, InvalidOutput, parse_output
+from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask
 from macoplanner.planner_bridge.session import Session
 
 
@@ -28,16 +30,16 @@ class OpenAIProposer:
         self.last_answer: str | None = None
         self.last_prompt: str | None = None
 
-    def first_prompt(self, task: Any, evidence: Any) -> str:
+    def first_prompt(self, task: ProposalTask, evidence: list[Any]) -> str:
+        from macoplanner.planner_bridge.evidence import evidence_lines
         from macoplanner.planner_bridge.prompts import planning_prompt
 
-        return planning_prompt(task.instruction, self.session.state_text(), evidence.lines(),
-                               self.session.ir, rules=self.rules)
+        return planning_prompt(task.instruction, self.session.state_text(),
+                               evidence_lines(evidence), self.session.ir, rules=self.rules)
 
-    def propose(self, task: Any, evidence: Any, feedback: Any) -> Any:
-        from macoplanner.planner_bridge.proposer import Infeasible
-
-        prompt = self.first_prompt(task, evidence) if feedback is None else feedback.text
+    def propose(self, task: ProposalTask, evidence: list[Any], feedback: str | None
+                ) -> Plan | Infeasible:
+        prompt = self.first_prompt(task, evidence) if feedback is None else feedback
         self.last_prompt, self.last_answer = prompt, None
         answer = self.chat([{"role": "user", "content": prompt}])
         self.last_answer = answer

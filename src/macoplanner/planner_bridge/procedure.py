@@ -17,6 +17,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+from macoplanner.ir_schema.plan import Plan
+from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask
 from macoplanner.planner_bridge.session import Session
 
 
@@ -94,13 +96,13 @@ class ProcedureProposer:
         self.skipped: list[str] = []  # why each non-fitting candidate was passed over
         self.last_source: str | None = None  # the procedure behind the last plan
 
-    def candidates(self, evidence: Any) -> list[str]:
-        from_evidence = evidence.procedures() if hasattr(evidence, "procedures") else []
+    def candidates(self, evidence: list[Any]) -> list[str]:
+        from_evidence = [r.evidence.id for r in evidence
+                         if getattr(getattr(r, "evidence", None), "type", None) == "proc"]
         return list(dict.fromkeys([*self.preferred, *from_evidence]))
 
-    def propose(self, task: Any, evidence: Any, feedback: Any) -> Any:
-        from macoplanner.planner_bridge.proposer import Infeasible
-
+    def propose(self, task: ProposalTask, evidence: list[Any], feedback: str | None
+                ) -> Plan | Infeasible:
         self.last_source = None
         for name in self.candidates(evidence):
             if name in self.tried:
@@ -113,3 +115,59 @@ class ProcedureProposer:
             self.skipped.append(why or name)
         reasons = "; ".join(self.skipped) or "the device has no procedures"
         return Infeasible(f"no manual procedure fits the current state ({reasons})")
+
+
+class PrerequisiteProposer:
+    """The matching procedure behind a planned prefix: when the procedure's precondition
+    does not hold, a planner (Fast Downward) is asked for a plan that reaches it, and the
+    procedure is instantiated from the state that prefix ends in. One proposal per task."""
+
+    name = "procedure+prefix"
+
+    def __init__(self, session: Session, procedure: str | None, planner: Any,
+                 goal: Any = None) -> None:
+        self.session = session
+        self.procedure = procedure
+        self.planner = planner
+        self.goal = goal
+        self.done = False
+        self.last_source: str | None = None
+
+    def propose(self, task: ProposalTask, evidence: list[Any], feedback: str | None
+                ) -> Plan | Infeasible:
+        from macoplanner.checker.procedures import instantiate
+        from macoplanner.checker.verify import check
+        from macoplanner.ir_schema import expr as X
+        from macoplanner.planner_bridge.goal import goal_holds
+
+        self.last_source = None
+        proc = next((p for p in self.session.ir.procedures if p.name == self.procedure), None)
+        if self.done or proc is None or proc.pre is None:
+            return Infeasible("no procedure whose precondition could be planned for")
+        self.done = True
+        pre = X.to_text(proc.pre)
+        sub = ProposalTask(device=task.device, instruction=f"reach the precondition of "
+                           f"{proc.name}", initial_state=dict(task.initial_state), goal=pre)
+        prefix = self.planner.propose(sub, evidence, None)
+        if isinstance(prefix, Infeasible):
+            return Infeasible(f"{proc.name}: its precondition {pre} cannot be reached "
+                              f"({prefix.reason})")
+        s = self.session
+        actions = s.verifier.actions(prefix)
+        r = check(s.linked, actions, s.x0).rollout
+        if r.stopped is not None:
+            return Infeasible(f"{proc.name}: the plan to its precondition cannot be rolled out")
+        inst = instantiate(s.linked, s.ir, proc.name, list(r.final))
+        if inst.ended_by or inst.problems:
+            why = "; ".join([*([inst.ended_by] if inst.ended_by else []), *inst.problems])
+            return Infeasible(f"{proc.name} after the planned prefix: {why}")
+        full = [*actions, *inst.actions]
+        if self.goal is not None:
+            end = check(s.linked, full, s.x0).rollout
+            if end.stopped is not None or goal_holds(self.goal, s.linked, end.final) is not True:
+                return Infeasible(f"{proc.name} after the planned prefix does not reach the "
+                                  f"goal {self.goal.text}")
+        sym = s.linked.cd.symbols
+        self.last_source = f"{len(actions)} planned steps, then {proc.name}"
+        return Plan(device=s.device, initial_state=s.given_state(),
+                    steps=[action_step(a, sym) for a in full])

@@ -3,7 +3,9 @@
 A `.json` file is a plan.json document (read and schema-checked up front: a broken file is
 bad input, exit 2); any other file is read as a model's answer and goes through the same
 strict parser as the `openai` proposer — so recorded LLM transcripts, malformed output
-included, can be replayed offline. When the files run out, the answer is `Infeasible`.
+included, can be replayed offline. When the files run out, the answer is `Infeasible`. Like
+every candidate, a scripted plan is verified from the run's `--state`: a plan file's own
+`initial_state` is replaced by it.
 """
 
 from __future__ import annotations
@@ -12,7 +14,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from macoplanner.ir_schema.plan import Plan
 from macoplanner.planner_bridge.output import InfeasibleAnswer, InvalidOutput, parse_output
+from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask
 from macoplanner.planner_bridge.session import Session
 
 
@@ -43,9 +47,8 @@ class ScriptedProposer:
         self.last_answer: str | None = None
         self.last_source: str | None = None
 
-    def propose(self, task: Any, evidence: Any, feedback: Any) -> Any:
-        from macoplanner.planner_bridge.proposer import Infeasible
-
+    def propose(self, task: ProposalTask, evidence: list[Any], feedback: str | None
+                ) -> Plan | Infeasible:
         if self.position >= len(self.script):
             return Infeasible(f"the script has no more plans ({len(self.script)} played)")
         path, item = self.script[self.position]

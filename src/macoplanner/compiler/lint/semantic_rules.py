@@ -57,12 +57,14 @@ def _unsatisfiable(ctx: DeviceContext, r: M.Rule, d: DFA) -> None:
     raw = witness(d, b.true, b.true)
     help = "no finite trace satisfies its formula"
     if raw is not None:
-        bad = next((i for i, u in enumerate(raw)
-                    if not ctx.letters.is_consistent(u)), None)
-        letter = ctx.letters.pick(raw[bad if bad is not None else 0])
-        help = (f"a satisfying trace needs a position with "
-                f"{ctx.letters.explain(letter or ())}, which no state and action of the "
-                f"device can produce together")
+        bad = next((u for u in raw if not ctx.letters.is_consistent(u)), None)
+        if bad is None:
+            help = ("it is satisfiable only by traces whose positions combine atoms that no "
+                    "state and action of the device can produce together")
+        else:
+            help = (f"a satisfying trace needs a position with "
+                    f"{ctx.letters.explain(ctx.letters.pick(bad) or ())}, which no state and "
+                    "action of the device can produce together")
     ctx.lint.report("E060", ctx.lint.item_name(r), f"rule {r.name} can never be satisfied: "
                     "every plan would violate it", help)
 

@@ -121,6 +121,7 @@ class Numbers:
     comparisons: Comparisons
     writes: dict[int, list[tuple[str, tuple[Any, ...]]]]
     ignored: dict[int, Any] = field(default_factory=dict)  # irrelevant slot → its x0 value
+    limits: list[tuple[int, float, float]] = field(default_factory=list)  # enforced ranges
 
     def canonical(self, values: list[Any]) -> list[Any]:
         """The representative state: slots nothing enforced depends on keep their initial
@@ -211,7 +212,8 @@ def focus(cd: CompiledDevice, roots: Iterable[tuple[Any, ...]], slots: Iterable[
 
 
 def analyse(cd: CompiledDevice, x0: list[Any], conds: Iterable[tuple[Any, ...]] | None = None,
-            relevant: set[int] | None = None) -> Numbers:
+            relevant: set[int] | None = None,
+            limits: Iterable[tuple[int, float, float]] = ()) -> Numbers:
     """The abstraction of `cd`'s numbers from the initial state `x0`, with the thresholds of
     `conds` (default: every condition of the device); slots outside `relevant` are
     forgotten."""
@@ -288,7 +290,7 @@ def analyse(cd: CompiledDevice, x0: list[Any], conds: Iterable[tuple[Any, ...]] 
                              finite.get(i))
     ignored = ({} if relevant is None else
                {i: x0[i] for i in range(len(sym.slots)) if i not in relevant})
-    return Numbers(info, comps, writes, ignored)
+    return Numbers(info, comps, writes, ignored, list(limits))
 
 
 def _epsilon(cuts: list[float]) -> float:

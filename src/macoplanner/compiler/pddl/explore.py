@@ -201,7 +201,8 @@ def enforced_roots(cd: CompiledDevice, enforced: frozenset[str], tracked: list[s
 
 def explore_task(linked: LinkedDevice, x0: list[Any], goal: tuple[Any, ...] | None,
                  enforced: Iterable[str], *, stop_at_goal: bool = False,
-                 max_nodes: int = MAX_NODES, truncate: bool = False) -> Exploration:
+                 max_nodes: int = MAX_NODES, truncate: bool = False,
+                 extra_values: dict[str, list[float]] | None = None) -> Exploration:
     """Abstraction, grounding and exploration of one task: reach `goal` (a lowered
     condition; None: any state) from x0 under the `enforced` constraint ids.
 
@@ -214,8 +215,9 @@ def explore_task(linked: LinkedDevice, x0: list[Any], goal: tuple[Any, ...] | No
     tracked = [r.name for r in cd.rules if r.name in enforced]
     roots, slots = enforced_roots(cd, enforced, tracked, goal)
     relevant, conds = focus(cd, roots, slots)
-    numbers = analyse(cd, x0, conds, relevant)
-    grounds = ground_actions(cd, numbers)
+    limits = [(lim.slot, lim.lo, lim.hi) for lim in cd.limits if lim.rule in enforced]
+    numbers = analyse(cd, x0, conds, relevant, limits)
+    grounds = ground_actions(cd, numbers, extra_values)
     return explore(linked, numbers, grounds, x0, goal, enforced, tracked,
                    stop_at_goal=stop_at_goal, max_nodes=max_nodes, truncate=truncate)
 

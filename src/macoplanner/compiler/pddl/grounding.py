@@ -18,6 +18,7 @@ Which primitives apply to a control, and what matches a pattern, are the checker
 
 from __future__ import annotations
 
+import contextlib
 import math
 import re
 from dataclasses import dataclass
@@ -27,7 +28,7 @@ from macoplanner.checker.compiled import CompiledDevice
 from macoplanner.checker.linked import View
 from macoplanner.checker.patterns import Action, matches
 from macoplanner.checker.values import fmt_number
-from macoplanner.compiler.pddl.abstraction import AT_OPS, PAST_OPS, Numbers, collect
+from macoplanner.compiler.pddl.abstraction import AT_OPS, FLIP, PAST_OPS, Numbers, collect
 
 _UNIT_WORDS = {"%": "pct", "degC": "degc", "degF": "degf"}
 
@@ -76,7 +77,10 @@ class Ground:
     text: str = ""
 
 
-def ground_actions(cd: CompiledDevice, numbers: Numbers) -> list[Ground]:
+def ground_actions(cd: CompiledDevice, numbers: Numbers,
+                   extra_values: dict[str, list[float]] | None = None) -> list[Ground]:
+    """`extra_values`: rotate values for controls whose patterns name none (`rotate(ESTOP,
+    *)` on a head without a setting: see `needs_rotation_values`)."""
     sym = cd.symbols
     out: list[Ground] = []
     move_patterns = [k for k in cd.patterns.keys if k[0] == "move_to"]
@@ -88,18 +92,20 @@ def ground_actions(cd: CompiledDevice, numbers: Numbers) -> list[Ground]:
             out.append(Ground(pddl_name("press", name), Action("press", name),
                               text=f"press({name})"))
         positions = c.positions or (sym.slots[c.slot].values if c.slot is not None else ())
-        if "toggle" in c.actions:
+        setters = _setters(cd, name, positions)
+        if "toggle" in setters:
             for p in positions:
                 out.append(Ground(pddl_name("toggle", name, p), Action("toggle", name, p),
                                   text=f"toggle({name}, {p})"))
-        if "rotate" in c.actions:
+        if "rotate" in setters:
             if positions:
                 for p in positions:
                     out.append(Ground(pddl_name("rotate", name, p), Action("rotate", name, p),
                                       text=f"rotate({name}, {p})"))
             else:
                 unit = c.value_unit(sym.slots)
-                for v in knob_values(cd, numbers, name):
+                values = knob_values(cd, numbers, name) or (extra_values or {}).get(name, [])
+                for v in values:
                     word = value_word(v, unit)
                     out.append(Ground(pddl_name("rotate", name, word),
                                       Action("rotate", name, v),
@@ -118,17 +124,42 @@ def ground_actions(cd: CompiledDevice, numbers: Numbers) -> list[Ground]:
     return out
 
 
+def _setters(cd: CompiledDevice, control: str, positions: tuple[str, ...]) -> list[str]:
+    """The primitives that set a control: for a positional control that takes both toggle and
+    rotate, the ones the spec's patterns name for it (a rule written for `toggle(C, ON)` does
+    not see `rotate(C, ON)`, so offering the other would let a plan slip past it), else the
+    one its kind suggests."""
+    acts = cd.symbols.controls[control].actions
+    if not positions:
+        return [p for p in ("rotate",) if p in acts]
+    both = [p for p in ("toggle", "rotate") if p in acts]
+    if len(both) < 2:
+        return both
+    named = {k[0] for k in cd.patterns.keys if k[1] == "name" and k[2] == control}
+    chosen = [p for p in both if p in named]
+    if chosen:
+        return chosen
+    return ["toggle" if cd.symbols.controls[control].kind == "switch" else "rotate"]
+
+
 # ------------------------------------------------------------------ knob values
 
 
 def knob_values(cd: CompiledDevice, numbers: Numbers, control: str) -> list[float]:
-    """One value per region the relevant thresholds cut the knob's range into, plus the
-    thresholds themselves (in the unit of the knob's setting)."""
+    """One value per region the relevant thresholds cut the knob's range into (in the unit of
+    the knob's setting): the thresholds themselves, the range's ends, and a value inside each
+    gap that some comparison tells apart from its ends. The thresholds are those of the
+    knob's setting, of the variables its action rules set from `$value`, of the comparisons
+    those rules make with `$value`, the enforced limits, and the values patterns name."""
     sym = cd.symbols
     c = sym.controls[control]
     unit = c.value_unit(sym.slots)
-    points: set[float] = set()
+    ops: dict[float, set[str]] = {}
     nominals: list[float] = []
+
+    def add(v: float, which: set[str] | frozenset[str]) -> None:
+        if math.isfinite(v):
+            ops.setdefault(v, set()).update(which)
 
     def slot_points(slot: int, aff: tuple[float, float] = (1.0, 0.0)) -> None:
         """Thresholds of `slot` as knob values, where slot = a·value + b."""
@@ -136,16 +167,27 @@ def knob_values(cd: CompiledDevice, numbers: Numbers, control: str) -> list[floa
         if a == 0:
             return
         info = numbers.info.get(slot)
-        raw = set(info.cuts) if info else set()
-        raw.update(p for lim in cd.limits if lim.slot == slot for p in (lim.lo, lim.hi))
+        marks: dict[float, set[str]] = {}
+        if info is not None:
+            for t in info.cuts:
+                marks.setdefault(t, set()).update(info.ops[t])
+        for x, _ax, op, y, ay in numbers.comparisons.peers:
+            for me, other, o, aff_o in ((x, y, op, ay), (y, x, FLIP[op], _ax)):
+                oi = numbers.info.get(other)
+                if me == slot and oi is not None and oi.finite is not None:
+                    for v in oi.finite:
+                        marks.setdefault(aff_o[0] * v + aff_o[1], set()).add(o)
+        for lslot, lo, hi in numbers.limits:
+            if lslot == slot:
+                marks.setdefault(lo, set()).add(">=")
+                marks.setdefault(hi, set()).add("<=")
         for pname, target in sym.param_targets.items():
             if target == slot and pname in sym.params:
                 v, u = sym.params[pname]
-                try:
+                with contextlib.suppress(ValueError):
                     nominals.append((cd.units.convert(v, u, sym.slots[slot].unit) - b) / a)
-                except ValueError:
-                    pass
-        points.update((t - b) / a for t in raw)
+        for t, o in marks.items():
+            add((t - b) / a, o if a > 0 else {FLIP[x] for x in o})
 
     if c.slot is not None:
         slot_points(c.slot)
@@ -155,18 +197,18 @@ def knob_values(cd: CompiledDevice, numbers: Numbers, control: str) -> list[floa
         if key[0] != "rotate" or not _target_matches(key, probe, cd):
             continue
         if key[3] == "num":
-            try:
-                points.add(cd.units.convert(key[4][0], key[4][1], unit))
-            except ValueError:
-                pass
+            with contextlib.suppress(ValueError):
+                add(cd.units.convert(key[4][0], key[4][1], unit), {"=="})
             continue
         conds = [cd.conds[r.cond] for r in rule.requires]
         conds += [cd.conds[e.when] for e in rule.effects if e.when is not None]
-        for v in collect(conds, set()).with_arg.get(1, {}):
-            points.add(v)
+        for v, o in collect(conds, set()).with_arg.get(1, {}).items():
+            add(v, o)
         for e in rule.effects:
             if e.op == "=" and e.value[0] == "arg" and e.value[1] == 1:
                 slot_points(e.slot, e.value[2] or (1.0, 0.0))
+    if c.slot is None and c.range is None:  # a twist without a setting: the named values
+        return sorted(ops)
     lo = hi = None
     if c.range is not None:
         try:
@@ -176,17 +218,33 @@ def knob_values(cd: CompiledDevice, numbers: Numbers, control: str) -> list[floa
             lo = hi = None
     if lo is None and c.slot is not None and sym.slots[c.slot].range is not None:
         lo, hi = sym.slots[c.slot].range
-    pts = sorted(p for p in points if math.isfinite(p))
     if lo is None or hi is None:
-        if not pts:
+        if not ops:
             return []
-        lo, hi = pts[0] - 1.0, pts[-1] + 1.0
+        lo, hi = min(ops) - 1.0, max(ops) + 1.0
     lo, hi = min(lo, hi), max(lo, hi)
-    pts = sorted({p for p in pts if lo <= p <= hi} | {lo, hi})
+    pts = sorted({p for p in ops if lo <= p <= hi} | {lo, hi})
     out = set(pts)
     for a, b in zip(pts, pts[1:], strict=False):
-        out.add(_inside(a, b, nominals))
+        # the inside of (a, b) differs from a where a comparison flips just past a, and from
+        # b where one flips at b; otherwise a or b already stands for it
+        if ops.get(a, set()) & PAST_OPS or ops.get(b, set()) & AT_OPS:
+            out.add(_inside(a, b, nominals))
     return sorted(out)
+
+
+def needs_rotation_values(cd: CompiledDevice) -> list[str]:
+    """Controls a plan can rotate whose patterns name no value and which have no setting to
+    take thresholds from: their values come from the panel geometry (the IR)."""
+    from macoplanner.compiler.pddl.abstraction import Comparisons
+
+    empty = Numbers({}, Comparisons(), {})
+    out = []
+    for name, c in cd.symbols.controls.items():
+        if "rotate" in c.actions and not c.positions and c.slot is None \
+                and not knob_values(cd, empty, name):
+            out.append(name)
+    return out
 
 
 def _target_matches(key: Any, probe: Action, cd: CompiledDevice) -> bool:

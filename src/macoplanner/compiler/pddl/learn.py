@@ -36,16 +36,43 @@ def separate(vectors: Sequence[Vector], P: Sequence[int], N: Sequence[int],
     pv = sorted({vectors[i] for i in P})
     nv = sorted({vectors[i] for i in N})
     chosen = _choose(pv, nv, feats)
-    nproj = {tuple(v[f] for f in chosen) for v in nv}
+    plist = sorted({tuple(v[f] for f in chosen) for v in pv})
+    nlist = sorted({tuple(v[f] for f in chosen) for v in nv})
+    pm = _masks(plist, chosen, domains)
+    nm = _masks(nlist, chosen, domains)
+    full_p = (1 << len(plist)) - 1
+    covered = 0
     cubes: list[Cube] = []
-    seen: set[Vector] = set()
-    for v in pv:
-        key = tuple(v[f] for f in chosen)
-        if key in seen:
+    for k, key in enumerate(plist):  # expand the first uncovered projection, repeat
+        if covered >> k & 1:
             continue
-        seen.add(key)
-        cubes.append(_expand(key, chosen, nproj, domains))
-    return _cover(cubes, pv, chosen)
+        lits = _expand(key, chosen, nm, domains)
+        cover = full_p
+        for j, lit in enumerate(lits):
+            cover &= _union(pm[j], lit)
+        covered |= cover
+        cubes.append({f: lit for f, lit in zip(chosen, lits, strict=True)
+                      if len(lit) < domains[f]})
+        if covered == full_p:
+            break
+    return cubes
+
+
+def _masks(keys: list[Vector], chosen: list[int], domains: Sequence[int]) -> list[list[int]]:
+    """masks[j][value]: the keys whose j-th feature has that value, as a bit set."""
+    out = [[0] * domains[f] for f in chosen]
+    for k, key in enumerate(keys):
+        bit = 1 << k
+        for j, val in enumerate(key):
+            out[j][val] |= bit
+    return out
+
+
+def _union(masks: list[int], lit: frozenset[int]) -> int:
+    m = 0
+    for v in lit:
+        m |= masks[v]
+    return m
 
 
 def _choose(pv: list[Vector], nv: list[Vector], feats: list[int]) -> list[int]:
@@ -84,42 +111,18 @@ def _choose(pv: list[Vector], nv: list[Vector], feats: list[int]) -> list[int]:
     return chosen
 
 
-def _matches(cube: list[frozenset[int]], key: Vector) -> bool:
-    return all(k in lit for lit, k in zip(cube, key, strict=True))
-
-
-def _expand(key: Vector, chosen: list[int], nproj: set[Vector],
-            domains: Sequence[int]) -> Cube:
+def _expand(key: Vector, chosen: list[int], nm: list[list[int]],
+            domains: Sequence[int]) -> list[frozenset[int]]:
+    """Widen each literal of the point cube `key` to every value that keeps it clear of N."""
     lits = [frozenset({k}) for k in key]
     for j, f in enumerate(chosen):
-        allowed = set(lits[j])
-        for val in range(domains[f]):
-            if val in allowed:
-                continue
-            trial = lits[:j] + [frozenset({val})] + lits[j + 1:]
-            if not any(_matches(trial, n) for n in nproj):
-                allowed.add(val)
+        others = -1
+        for i, lit in enumerate(lits):
+            if i != j:
+                others &= _union(nm[i], lit)
+        allowed = {v for v in range(domains[f]) if not (others & nm[j][v])} | set(lits[j])
         lits[j] = frozenset(allowed)
-    return {f: lit for f, lit in zip(chosen, lits, strict=True) if len(lit) < domains[f]}
-
-
-def _cover(cubes: list[Cube], pv: list[Vector], chosen: list[int]) -> list[Cube]:
-    """A small set of cubes covering every vector of P (greedy set cover)."""
-    unique: list[Cube] = []
-    for c in cubes:
-        if c not in unique:
-            unique.append(c)
-    covers = [{i for i, v in enumerate(pv) if all(v[f] in lit for f, lit in c.items())}
-              for c in unique]
-    left = set(range(len(pv)))
-    out: list[Cube] = []
-    while left:
-        k = max(range(len(unique)), key=lambda j: (len(covers[j] & left), -j))
-        if not covers[k] & left:  # cannot happen: each vector's own cube covers it
-            raise ValueError("cover failed")
-        out.append(unique[k])
-        left -= covers[k]
-    return out
+    return lits
 
 
 def holds(cubes: list[Cube], v: Vector) -> bool:

@@ -44,6 +44,7 @@ FALSE: Formula = ("false",)
 #: which a planner's grounder multiplies out) an action's precondition is written as the
 #: disjunction of the states where it is legal instead.
 MAX_SPLIT = 64
+HORIZON = "beyond_horizon"
 
 
 @dataclass
@@ -286,15 +287,12 @@ def build(ex: Exploration, *, domain: str | None = None, problem: str | None = N
     domains = [len(f.values) for f in feats]
     nodes = ex.nodes
     expanded = [i for i, n in enumerate(nodes) if n.expanded]
-    frontier = [i for i, n in enumerate(nodes) if not n.expanded]
-    horizon: Formula | None = None
-    if frontier:
-        horizon = dnf(feats, separate(vectors, frontier, expanded, domains))
+    frontier = any(not n.expanded for n in nodes)
 
     actions: list[PAction] = []
     omitted: list[str] = []
     for g, gr in enumerate(ex.grounds):
-        pa = _action(ex, g, feats, vectors, domains, expanded, horizon)
+        pa = _action(ex, g, feats, vectors, domains, expanded)
         if pa is None:
             omitted.append(gr.name)
         else:
@@ -304,6 +302,8 @@ def build(ex: Exploration, *, domain: str | None = None, problem: str | None = N
     preds: list[tuple[str, str]] = []
     for f in feats:
         preds.extend(zip(f.preds, f.legend, strict=True))
+    if frontier:
+        preds.append((HORIZON, "the last step left the explored part of the state space"))
     preds.append(("finished", "the plan has ended (the terminal position was read)"))
 
     init = []
@@ -327,8 +327,8 @@ def build(ex: Exploration, *, domain: str | None = None, problem: str | None = N
               "generated from the spec's compiled action model, rules and Safety FSMs by "
               "exploring the task's finite abstraction with the verifier's own rollout",
               f"abstract states explored: {len(nodes)}"
-              + ("" if ex.complete else " (exploration stopped early: see `inside the "
-                 "explored part` preconditions)"),
+              + ("" if not frontier else f" (the exploration stopped early; a step into an "
+                 f"unexplored state sets `{HORIZON}`, after which only `finish` applies)"),
               "enforced constraints: " + (", ".join(sorted(ex.enforced)) or "none")
               + " (preconditions of the action model always)"]
     if omitted:
@@ -363,9 +363,7 @@ def _edge_of(node: Any, g: int) -> Any:
 
 
 def _action(ex: Exploration, g: int, feats: list[Feature], vectors: list[Vector],
-            domains: list[int], expanded: list[int], horizon: Formula | None
-            ) -> PAction | None:
-    cd = ex.linked.cd
+            domains: list[int], expanded: list[int]) -> PAction | None:
     gr = ex.grounds[g]
     legal: list[int] = []
     not_offered: list[int] = []
@@ -388,16 +386,15 @@ def _action(ex: Exploration, g: int, feats: list[Feature], vectors: list[Vector]
         return None
     comments = [gr.text] if gr.text else []
     pre: list[Clause] = [Clause([], ("not", ("atom", "finished")))]
-    if horizon is not None:
-        pre.append(Clause(["inside the explored part of the state space"], negate(horizon)))
+    if any(not n.expanded for n in ex.nodes):
+        pre.append(Clause([], ("not", ("atom", HORIZON))))
+    clauses: list[tuple[list[str], list[Cube]]] = []
     if not_offered:
         cubes = separate(vectors, not_offered, legal, domains)
-        pre.append(Clause([f"where the wait class applies ({gr.text})"],
-                          negate(dnf(feats, cubes))))
+        clauses.append(([f"where the wait class applies ({gr.text})"], cubes))
     grouped: dict[tuple[int, ...], list[str]] = {}
     for v, states in reasons.items():
         grouped.setdefault(tuple(states), []).append(v)
-    clauses: list[tuple[list[str], list[Cube]]] = []
     for states, ids in sorted(grouped.items(), key=lambda kv: _order(ex, kv[1])):
         cubes = separate(vectors, list(states), legal, domains)
         notes: list[str] = []
@@ -414,9 +411,15 @@ def _action(ex: Exploration, g: int, feats: list[Feature], vectors: list[Vector]
         notes = ["legal exactly in these states, under:"]
         for n, _ in clauses:
             notes.extend("  " + x for x in n)
-        illegal = sorted({i for states in grouped for i in states})
+        illegal = sorted({i for states in grouped for i in states} | set(not_offered))
         pre.append(Clause(notes, dnf(feats, separate(vectors, legal, illegal, domains))))
     effects = _effects(ex, g, feats, vectors, domains, legal, edges)
+    out_of = [i for i in legal if not ex.nodes[edges[i].succ].expanded]
+    if out_of:
+        inside = [i for i in legal if ex.nodes[edges[i].succ].expanded]
+        effects.append(CondEffect(["where the successor lies beyond the explored part"],
+                                  dnf(feats, separate(vectors, out_of, inside, domains)),
+                                  [HORIZON], []))
     return PAction(gr.name, comments, pre, effects)
 
 

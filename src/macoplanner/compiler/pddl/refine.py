@@ -69,7 +69,8 @@ def verify_actions(linked: LinkedDevice, actions: list[Action], x0: list[Any]) -
 
 def solve(linked: LinkedDevice, x0: list[Any], goal: tuple[Any, ...] | None,
           universe: Iterable[str] | None = None, *, start: Iterable[str] = (),
-          max_nodes: int = MAX_NODES) -> Outcome:
+          max_nodes: int = MAX_NODES,
+          extra_values: dict[str, list[float]] | None = None) -> Outcome:
     """Reach `goal` from x0 under the constraint ids `universe` (default: all of them)."""
     cd = linked.cd
     every = constraints_of(cd)
@@ -77,7 +78,8 @@ def solve(linked: LinkedDevice, x0: list[Any], goal: tuple[Any, ...] | None,
     S = frozenset(start) & U
     explored = 0
     for rounds in range(1, MAX_ROUNDS + 1):
-        ex = explore_task(linked, x0, goal, S, stop_at_goal=True, max_nodes=max_nodes)
+        ex = explore_task(linked, x0, goal, S, stop_at_goal=True, max_nodes=max_nodes,
+                          extra_values=extra_values)
         explored += len(ex.nodes)
         found = shortest_path(ex)
         if found is None:

@@ -85,10 +85,10 @@ def _action(a: PAction) -> list[str]:
 def _effect(e: CondEffect) -> list[str]:
     out = [_comment(c, "      ") for c in e.comments]
     lits = [f"({p})" for p in e.adds] + [f"(not ({p}))" for p in e.dels]
-    body = lits[0] if len(lits) == 1 else "(and " + " ".join(lits) + ")"
-    if e.condition == ("true",):
-        out.append("      " + body)
+    if e.condition == ("true",):  # plain literals of the action's top-level (and ...)
+        out.append("      " + " ".join(lits))
         return out
+    body = lits[0] if len(lits) == 1 else "(and " + " ".join(lits) + ")"
     cond = _lines(e.condition, "        ")
     out.append("      (when")
     out.extend(cond)

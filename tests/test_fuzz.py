@@ -1,0 +1,200 @@
+"""`macoplanner fuzz` and the reference verifier it compares the optimized verifier with."""
+
+from __future__ import annotations
+
+import functools
+import json
+import random
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from macoplanner.checker.compiled import compile_device
+from macoplanner.checker.fuzz_check import Checks, _ddmin, rename, shrink
+from macoplanner.checker.fuzz_gen import Generator
+from macoplanner.cli import main
+from macoplanner.grammar.loader import load_spec
+from macoplanner.ir_schema import model as M
+
+ROOT = Path(__file__).resolve().parent.parent
+SHIPPED = ROOT / "specs"
+DEVICES = ("engine", "generator", "laser", "motor_drive")
+
+
+@functools.cache
+def device(name: str) -> M.Device:
+    d = load_spec([SHIPPED]).spec.device(name)
+    assert d is not None
+    return d
+
+
+@functools.cache
+def checks(name: str) -> Checks:
+    return Checks(device(name), compile_device(device(name)))
+
+
+def generator(name: str, seed: int = 0) -> Generator:
+    return Generator(device(name), checks(name).cd, random.Random(seed))
+
+
+# ------------------------------------------------------------------ the verb
+
+
+def test_fuzz_finds_no_disagreement_on_the_shipped_specs(tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]
+                                                         ) -> None:
+    out = tmp_path / "out"
+    rc = main(["fuzz", "--specs", str(SHIPPED), "--examples", "300", "-o", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 0, text
+    assert text.endswith("1200 plans, 0 failures\n")
+    for name in DEVICES:
+        assert f"{name}: 300 plans" in text
+    assert not out.exists()  # nothing to write
+
+
+def test_json_report(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    rc = main(["fuzz", "--specs", str(SHIPPED), "--device", "generator", "--examples", "40",
+               "--seed", "7", "--format", "json", "-o", str(tmp_path)])
+    doc = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    assert doc["seed"] == 7 and doc["failures"] == 0 and doc["written"] == []
+    (rep,) = doc["devices"]
+    assert rep["device"] == "generator" and rep["plans"] == 40
+    assert rep["checks"]["differential"] == 40
+    assert rep["accepted"] + rep["rejected"] + rep["input"] + rep["spec"] == 40
+
+
+def test_unknown_device_and_bad_specs_are_usage_errors(tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture[str]
+                                                       ) -> None:
+    assert main(["fuzz", "--specs", str(SHIPPED), "--device", "pump"]) == 2
+    assert "no device 'pump'" in capsys.readouterr().err
+    bad = tmp_path / "bad.maco"
+    bad.write_text("device x {\n  state\n}\n", encoding="utf-8")
+    assert main(["fuzz", "--specs", str(bad)]) == 2
+
+
+def test_a_planted_bug_is_found_and_shrunk(monkeypatch: pytest.MonkeyPatch,
+                                          tmp_path: Path,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    """The optimized verifier stops reporting safety clauses: fuzz must notice, and write
+    minimal plans that show it."""
+    from macoplanner.checker import rollout
+    from macoplanner.checker.plans import load_plan
+
+    monkeypatch.setattr(rollout, "_safety", lambda *a, **k: None)
+    out = tmp_path / "found"
+    rc = main(["fuzz", "--specs", str(SHIPPED), "--device", "generator", "--examples", "200",
+               "-o", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 1
+    assert "FAIL differential: " in text and "only the reference reports safety" in text
+    plans = sorted(out.glob("generator-*.plan.json"))
+    assert plans and len(plans) == len(sorted(out.glob("generator-*[0-9].json")))
+    c = checks("generator")
+    for p in plans:
+        plan, _ = load_plan(p)  # a valid plan.json
+        doc = plan.model_dump()
+        assert len(doc["steps"]) <= 3, doc  # shrunk
+        opt, (ref, _) = c.optimized(doc), c.reference(doc)
+        assert opt.signature() != ref.signature()
+        missing = ref.triples - opt.triples
+        assert missing and all(k == "safety" for k, _, _ in missing)
+        info = json.loads(p.with_name(p.name.replace(".plan.json", ".json")).read_text())
+        assert info["check"] == "differential" and info["original_plan"]["device"] == \
+            "generator"
+
+
+def test_same_seed_same_plans() -> None:
+    a, b, c = generator("laser", 3).plans(), generator("laser", 3).plans(), \
+        generator("laser", 4).plans()
+    first = [next(a) for _ in range(60)]
+    assert first == [next(b) for _ in range(60)]
+    assert first != [next(c) for _ in range(60)]
+
+
+# ------------------------------------------------------------------ the reference verifier
+
+
+def _spec_test_plans(name: str) -> list[dict[str, Any]]:
+    from macoplanner.checker.abstraction import abstract
+    from macoplanner.checker.plans import normalize_call
+    from macoplanner.checker.procedures import instantiate
+    from macoplanner.compiler.lint.semantic_procedures import given
+
+    d = device(name)
+    g = generator(name)
+    out = []
+    for t in d.tests:
+        state = given(t)
+        if t.run is not None:
+            x0 = abstract(g.cd, state)
+            acts = instantiate(g.linked, d, t.run, list(x0.values)).actions
+        else:
+            acts = [normalize_call(g.linked, s) for s in t.steps]
+        out.append(g.plan(state, [g.step_of(a) for a in acts]))
+    return out
+
+
+@pytest.mark.parametrize("name", DEVICES)
+def test_reference_agrees_on_every_spec_test(name: str) -> None:
+    c = checks(name)
+    plans = _spec_test_plans(name)
+    assert plans
+    for plan in plans:
+        failure, _, _ = c.differential(plan)
+        assert failure is None, (plan, failure and failure.message)
+
+
+def test_reference_reports_what_the_docs_say() -> None:
+    """TG-03's first hazard from the manual: OFF under load (rule, clause and FSM)."""
+    c = checks("generator")
+    plan = {"device": "generator", "initial_state": {"engine": "RUNNING", "load": "ON"},
+            "steps": [{"action": "press", "target": "OFF_BUTTON"}]}
+    ref = c.ref.run(plan)
+    assert ref.verdict == "rejected"
+    assert ("ltl", "switch_off_load_first_then_press_off", 1) in ref.triples()
+    assert ("safety", "stop_requires_load_off", 1) in ref.triples()
+    assert ("fsm", "generator_modes", 1) in ref.triples()
+    assert c.optimized(plan).triples == ref.triples()
+
+
+# ------------------------------------------------------------------ renaming and shrinking
+
+
+def test_renaming_writes_the_same_quantities_in_other_units() -> None:
+    cd = checks("generator").cd
+    plan = {"device": "generator", "initial_state": {"unloaded_run_s": 300.0,
+                                                     "engine": "RUNNING"},
+            "steps": []}
+    renamed = rename(plan, cd)
+    assert renamed is not None
+    assert renamed["initial_state"] == {"unloaded_run_s": "5 min", "engine": "RUNNING"}
+    assert rename({"device": "generator", "initial_state": {}, "steps": []}, cd) is None
+    cd = checks("motor_drive").cd
+    knob = {"device": "motor_drive", "initial_state": {}, "steps": [
+        {"action": "rotate", "target": "SPEED_KNOB", "value": 25.0, "unit": "Hz"}]}
+    step = rename(knob, cd)["steps"][0]  # type: ignore[index]
+    assert step["unit"] != "Hz" and cd.units.convert(step["value"], step["unit"], "Hz") == 25
+
+
+def test_ddmin_finds_a_one_minimal_subsequence() -> None:
+    items = list(range(20))
+    got = _ddmin(items, lambda xs: 3 in xs and 17 in xs)
+    assert got == [3, 17]
+    assert _ddmin(items, lambda xs: True) == []
+
+
+def test_shrink_drops_steps_and_initial_state_entries() -> None:
+    plan = {"device": "d", "initial_state": {"a": 1, "b": 2},
+            "steps": [{"action": "wait", "seconds": float(i)} for i in range(10)]}
+
+    def still(p: dict[str, Any]) -> bool:
+        return p["initial_state"].get("b") == 2 and any(s["seconds"] == 4.0
+                                                        for s in p["steps"])
+
+    small = shrink(plan, still)
+    assert small == {"device": "d", "initial_state": {"b": 2},
+                     "steps": [{"action": "wait", "seconds": 4.0}]}
