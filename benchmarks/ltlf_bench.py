@@ -204,22 +204,37 @@ def bench_rule_sets(formula_lists: Sequence[Sequence[str]], *, use_flloat: bool 
 
 
 def bench_throughput(n_traces: int = 2000, length: int = 50, seed: int = 7) -> dict[str, float]:
-    """Positions per second: precompiled DFA, ProductRunner over the 4 rules, reference."""
+    """Positions per second: precompiled DFA, ProductRunner over the 4 rules, reference.
+
+    The traces satisfy the rules (each p_i is answered by q_i at the next position), so every
+    checker has to read every position: a violated trace would let the reference evaluator
+    stop at the first counterexample and flatter it."""
     rng = random.Random(seed)
-    atoms = [f"p{i}" for i in range(4)] + [f"q{i}" for i in range(4)]
-    traces = [[frozenset(a for a in atoms if rng.random() < 0.3) for _ in range(length)]
-              for _ in range(n_traces)]
+    traces = []
+    for _ in range(n_traces):
+        tr: list[set[str]] = [set() for _ in range(length)]
+        for k in range(length - 1):
+            for i in range(4):
+                if rng.random() < 0.3:
+                    tr[k].add(f"p{i}")
+                    tr[k + 1].add(f"q{i}")
+                if rng.random() < 0.1:
+                    tr[k].add(f"q{i}")
+        traces.append([frozenset(x) for x in tr])
     f = parse_formula(inv(4))
     d = compile_dfa(f)
     step = d.compiled_step()
     positions = n_traces * length
 
     t = time.perf_counter()
+    accepted = 0
     for tr in traces:
         s = d.initial
         for letter in tr:
             s = step(s, letter)
+        accepted += s in d.accepting
     dfa_rate = positions / (time.perf_counter() - t)
+    assert accepted == n_traces
 
     runner = ProductRunner([compile_dfa(f"G(p{i} -> X q{i})") for i in range(4)])
     t = time.perf_counter()
@@ -230,7 +245,7 @@ def bench_throughput(n_traces: int = 2000, length: int = 50, seed: int = 7) -> d
     sample = traces[: max(1, n_traces // 20)]
     t = time.perf_counter()
     for tr in sample:
-        holds(f, tr)
+        assert holds(f, tr)
     ref_rate = len(sample) * length / (time.perf_counter() - t)
     return {"dfa_positions_per_s": dfa_rate, "runner_positions_per_s": runner_rate,
             "reference_positions_per_s": ref_rate}

@@ -198,3 +198,48 @@ def test_shrink_drops_steps_and_initial_state_entries() -> None:
     small = shrink(plan, still)
     assert small == {"device": "d", "initial_state": {"b": 2},
                      "steps": [{"action": "wait", "seconds": 4.0}]}
+
+
+# ------------------------------------------------------------------ a known difference
+
+# An effect result outside a parameter's interval, where the variable already holds that value
+# (the default 0 lies in the variable's range but not in the parameter's, and Abs() checks
+# only the range). docs/spec-language.md: a parameter "constrains every value given to it
+# (rotate value, effect result)".
+TOY = """device toy {
+  manual m "toy.md"
+  state level: number [0, 100] = 0 @m:1
+  control BTN: button { at 10, 10 mm  size 10 mm } @m:1
+  action press(BTN) { set level = 0 } @m:1
+  parameter level_sp: [10, 90] for level @m:2
+}
+"""
+PRESS = [{"action": "press", "target": "BTN"}]
+
+
+def _toy(tmp_path: Path) -> tuple[M.Device, Any]:
+    from checker_support import compile_text
+
+    cd = compile_text(tmp_path, TOY)
+    d = load_spec([tmp_path / "toy.maco"]).spec.device("toy")
+    assert d is not None
+    return d, cd
+
+
+def test_reference_checks_every_effect_result(tmp_path: Path) -> None:
+    from macoplanner.checker.reference import ReferenceVerifier
+
+    d, _ = _toy(tmp_path)
+    ref = ReferenceVerifier(d)
+    for initial in ({}, {"level": 50}):
+        plan = {"device": "toy", "initial_state": initial, "steps": PRESS}
+        assert ref.run(plan).triples() == {("parameter", "level_sp", 1)}
+
+
+@pytest.mark.xfail(strict=True, reason="the optimized verifier checks effect results only "
+                   "when they change the state (rollout.effects2 / the fused effects)")
+def test_optimized_checks_effect_results_that_change_nothing(tmp_path: Path) -> None:
+    from checker_support import run_compiled
+
+    _, cd = _toy(tmp_path)
+    assert run_compiled(cd, PRESS).verdict == "rejected"

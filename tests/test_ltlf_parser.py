@@ -229,3 +229,14 @@ def test_subformulas_post_order() -> None:
     assert subs[-1] == f
     assert subs.index(Atom("a")) < subs.index(And(b, a))
     assert len(subs) == len(set(subs)) == 4
+
+
+def test_spec_atom_shapes_parse() -> None:
+    """Atoms the spec language writes: kind wildcards, percent units, quantities in calls."""
+    from macoplanner.compiler.ltlf import LtlfSyntaxError, atoms, parse_formula
+
+    f = parse_formula("G((press(any button) | rotate(K, 30 Hz)) -> x < 5 %)")
+    assert atoms(f) == {"press(any button)", "rotate(K, 30 Hz)", "x < 5 %"}
+    with pytest.raises(LtlfSyntaxError) as e:
+        parse_formula("G(press(some button) -> a)")
+    assert (e.value.line, e.value.column) == (1, 9)

@@ -6,7 +6,7 @@ pytest puts this directory on sys.path.
 
 from __future__ import annotations
 
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from macoplanner.compiler.ltlf import ast
@@ -76,6 +76,7 @@ rich_leaves = st.one_of(atom_texts.map(ast.Atom), st.sampled_from((ast.Top(), as
 
 
 @given(formulas(), traces())
+@settings(max_examples=200)  # a sanity check of the generators, not a property of the engine
 def test_strategies_generate_formulas_and_nonempty_traces(f: Formula, t: list) -> None:
     assert isinstance(f, Formula)
     assert ast.depth(f) <= 6

@@ -77,7 +77,7 @@ def test_a_small_real_model_cannot_get_an_unverified_plan_through(llama_server, 
     doc = json.loads(capsys.readouterr().out)
     assert rc in (0, 1)
     assert 1 <= len(doc["candidates"]) <= 4
-    assert all(c["answer"] is not None or c["status"] == "error" for c in doc["candidates"])
+    assert all(c.get("answer") is not None or c["status"] == "error" for c in doc["candidates"])
     if rc == 0:
         assert doc["verdict"] == "verified" and doc["candidates"][-1]["status"] == "verified"
         assert main(["check", str(out), "--specs", "specs"]) == 0

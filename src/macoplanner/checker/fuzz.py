@@ -5,9 +5,10 @@ For each device, N plans (`fuzz_gen`: the manual's procedures from their test an
 precondition states, then mutations) are checked by the optimized verifier and by the
 independent reference verifier (`reference`), and the optimized verifier's prefix-closure,
 earliest-step minimality and unit-renaming invariance are checked on the way (`fuzz_check`).
-Every failure is shrunk to a minimal plan and written to OUTDIR as `<device>-<n>.plan.json`
+Every failure is counted and shrunk to a minimal plan (delta debugging); each distinct minimal
+plan (up to `MAX_KEPT` per device and check) is written to OUTDIR as `<device>-<n>.plan.json`
 (a plan `macoplanner check` accepts as input) with `<device>-<n>.json` beside it (what
-differed). The same seed gives the same plans.
+differed, and the plan before shrinking). The same seed gives the same plans.
 
 Exit 0: no failure; 1: failures (written to OUTDIR); 2: the specs cannot be used or a device
 is unknown; 3: internal error. Only argparse is imported at module level.
@@ -19,8 +20,9 @@ import argparse
 from typing import Any
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
-#: Failures kept per device and check before the rest are only counted.
-MAX_KEPT = 5
+#: Failures shrunk and written per device and check; later ones are counted, not written
+#: (a badly broken verifier fails on most plans, and each shrink costs hundreds of checks).
+MAX_KEPT = 25
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -115,6 +117,7 @@ def fuzz_device(device: Any, cd: Any, examples: int, seed: int) -> dict[str, Any
     counts = {"plans": 0, "accepted": 0, "rejected": 0, "input": 0, "spec": 0}
     ran = {"differential": 0, "extension": 0, "minimality": 0, "renaming": 0}
     failed = dict.fromkeys(ran, 0)
+    shrunk = dict.fromkeys(ran, 0)
     kept: list[dict[str, Any]] = []
     stream = gen.plans()
     for _ in range(examples):
@@ -143,12 +146,17 @@ def fuzz_device(device: Any, cd: Any, examples: int, seed: int) -> dict[str, Any
             if f is None or f is False:
                 continue
             failed[f.check] += 1
-            if sum(1 for k in kept if k["check"] == f.check) < MAX_KEPT:
-                small = shrink(f.plan, f.still_fails)
-                details = _details(checks, f, small)
-                message = details.pop("difference", f.message)
-                kept.append({"check": f.check, "message": message, "plan": small,
-                             "original_plan": f.plan, "details": details})
+            if (sum(1 for k in kept if k["check"] == f.check) >= MAX_KEPT
+                    or shrunk[f.check] >= 4 * MAX_KEPT):
+                continue
+            shrunk[f.check] += 1
+            small = shrink(f.plan, f.still_fails)
+            if any(k["check"] == f.check and k["plan"] == small for k in kept):
+                continue  # the same minimal plan again: one file is enough
+            details = _details(checks, f, small)
+            message = details.pop("difference", f.message)
+            kept.append({"check": f.check, "message": message, "plan": small,
+                         "original_plan": f.plan, "details": details})
     return {"device": device.name, **counts, "checks": ran, "failed": failed,
             "failures": sum(failed.values()), "kept": kept}
 
@@ -197,6 +205,10 @@ def _human(reports: list[dict[str, Any]], written: list[str]) -> str:
                      f"{r['seconds']:.1f} s; passed: {checks}")
         for k in r["kept"]:
             lines.append(f"  FAIL {k['check']}: {k['message']}")
+        if r["failures"] > len(r["kept"]):
+            lines.append(f"  ({r['failures'] - len(r['kept'])} more failures: repeats of a "
+                         "minimal plan above, or past the first "
+                         f"{MAX_KEPT} of a check)")
     total = sum(r["failures"] for r in reports)
     lines.append(f"{sum(r['plans'] for r in reports)} plans, {total} failure"
                  f"{'' if total == 1 else 's'}")

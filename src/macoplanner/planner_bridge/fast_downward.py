@@ -102,6 +102,7 @@ class Solution:
     reachable: bool
     plan: dict[str, Any] | None = None  # plan.json
     actions: list[Action] = field(default_factory=list)
+    steps_text: list[str] = field(default_factory=list)  # each action, with a wait's purpose
     exploration: Any = None  # the final explored abstraction
     task_pddl: Any = None  # model.PTask of the final round
     domain: str = ""
@@ -183,8 +184,10 @@ def solve_task(handle: DeviceHandle, task: ResolvedTask, *, universe: Any = None
             start = out.enforced | new
             continue
         plan = plan_json(handle, task.initial_state, actions)
-        return Solution(True, plan, actions, out.exploration, ptask, dom, prob, out.enforced,
-                        rounds=rounds, timings=timings, planner=run)
+        _verify_document(handle, plan, actions)
+        texts = describe(out.exploration, run.actions, actions)
+        return Solution(True, plan, actions, texts, out.exploration, ptask, dom, prob,
+                        out.enforced, rounds=rounds, timings=timings, planner=run)
     raise RuntimeError(f"{handle.name}: constraint refinement did not converge")
 
 
@@ -211,6 +214,33 @@ def follow(ex: Any, names: list[str]) -> list[Action]:
     raise Disagreement("Fast Downward's plan does not end with finish", actions, [])
 
 
+def _verify_document(handle: DeviceHandle, plan: dict[str, Any], actions: list[Action]
+                     ) -> None:
+    """The plan.json document itself, read back the way `macoplanner check` reads it, must be
+    accepted too (this catches any slip in writing values and units)."""
+    from macoplanner.checker.verify import Verifier
+
+    report = Verifier(handle.linked.cd).check_plan(plan)
+    if report.verdict != "accepted":
+        raise Disagreement(f"{handle.name}: the plan is accepted as actions but its plan.json "
+                           "is rejected: " + "; ".join(v.message for v in report.violations),
+                           actions, [])
+
+
+def describe(ex: Any, names: list[str], actions: list[Action]) -> list[str]:
+    """Each step as text; a wait with the threshold it waits for."""
+    by_name = {g.name: g for g in ex.grounds}
+    sym = ex.linked.cd.symbols
+    out = []
+    for name, a in zip(names, actions, strict=False):
+        g = by_name.get(name)
+        text = a.text(sym)
+        if g is not None and g.wait is not None:
+            text += f"  ({g.text})"
+        out.append(text)
+    return out
+
+
 def plan_json(handle: DeviceHandle, initial_state: dict[str, Any],
               actions: list[Action]) -> dict[str, Any]:
     """Normalized actions → plan.json (DESIGN.md §5), validated against the schema."""
@@ -231,7 +261,8 @@ def plan_json(handle: DeviceHandle, initial_state: dict[str, Any],
                 if not isinstance(a.value, str) and unit:
                     st["unit"] = unit
         steps.append(st)
-    doc = {"device": handle.name, "initial_state": dict(initial_state), "steps": steps}
+    init = {k: _num(v) if isinstance(v, float) else v for k, v in initial_state.items()}
+    doc = {"device": handle.name, "initial_state": init, "steps": steps}
     Plan.model_validate(doc)
     return doc
 

@@ -97,7 +97,7 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_REACHABLE if sol.reachable else EXIT_UNREACHABLE
 
 
-def _step_text(handle: Any, a: Any, ex: Any = None) -> str:
+def _step_text(handle: Any, a: Any) -> str:
     return a.text(handle.linked.cd.symbols)
 
 
@@ -111,8 +111,8 @@ def human(handle: Any, resolved: Any, sol: Any, diag: Any) -> str:
         n = len(sol.actions)
         lines.append(f"reachable: a shortest plan of {n} step{'s' if n != 1 else ''} "
                      "(Fast Downward, astar(blind()), optimal), verified by the checker")
-        for i, a in enumerate(sol.actions, 1):
-            lines.append(f"  {i:>2}. {_step_text(handle, a)}")
+        for i, text in enumerate(sol.steps_text, 1):
+            lines.append(f"  {i:>2}. {text}")
         enc = sorted(sol.enforced)
         lines.append("constraints encoded in its PDDL: " + (", ".join(enc) or "none beyond "
                      "the action model's requires")
@@ -124,7 +124,8 @@ def human(handle: Any, resolved: Any, sol: Any, diag: Any) -> str:
                      "cannot reach it: no rule is to blame")
         return "\n".join(lines) + "\n"
     bare = diag.bare_plan or []
-    lines.append(f"  the bare action model reaches it ({len(bare)} steps: "
+    lines.append(f"  the bare action model reaches it ({len(bare)} "
+                 f"step{'s' if len(bare) != 1 else ''}: "
                  + ", ".join(_step_text(handle, a) for a in bare) + ")")
     if not diag.blocking:
         lines.append("  no set of at most 3 constraints unblocks it")
@@ -146,9 +147,9 @@ def human(handle: Any, resolved: Any, sol: Any, diag: Any) -> str:
 
 
 def _v(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    return str(v)
+    from macoplanner.checker.values import value_text
+
+    return value_text(v)
 
 
 def _print_disagreement(e: Any) -> None:

@@ -59,6 +59,7 @@ from macoplanner.compiler.ltlf.dfa import (
     includes,
     inclusion_counterexample,
 )
+from macoplanner.compiler.ltlf.export import to_dict, to_dot, to_hoa, to_json
 from macoplanner.compiler.ltlf.parser import LtlfSyntaxError, parse_formula
 from macoplanner.compiler.ltlf.product import LazyProduct, ProductRunner, product
 from macoplanner.compiler.ltlf.reference import holds
@@ -68,5 +69,6 @@ __all__ = [
     "Implies", "LazyProduct", "LtlfSyntaxError", "Next", "Not", "Once", "Or", "ProductRunner",
     "Release", "Since", "Span", "Top", "Until", "WeakNext", "WeakUntil", "Yesterday", "atoms",
     "compile_dfa", "distinguishing_trace", "equivalent", "holds", "includes",
-    "inclusion_counterexample", "parse_formula", "product", "subformulas", "to_text",
+    "inclusion_counterexample", "parse_formula", "product", "subformulas", "to_dict", "to_dot",
+    "to_hoa", "to_json", "to_text",
 ]

@@ -48,7 +48,7 @@ class DFA:
         self.num_states: int = len(a.roots)
         self.accepting: frozenset[int] = frozenset(s for s, x in enumerate(a.accepting) if x)
         self.atoms: frozenset[str] = a.table.atoms_below(self._roots)
-        self._succ = [a.table.leaves(r) for r in self._roots]
+        self._succ: list[list[int] | None] = [None] * self.num_states
         self._dead = self._compute_dead()
         self._cache: list[dict[Collection[str], int]] = [{} for _ in self._roots]
         self._guards: dict[int, dict[int, Function]] = {}
@@ -56,23 +56,19 @@ class DFA:
     # -------------------------------------------------------------- structure
 
     def _compute_dead(self) -> frozenset[int]:
-        """States from which no accepting state is reachable (backward search)."""
-        pred: list[list[int]] = [[] for _ in self._roots]
-        for s, succ in enumerate(self._succ):
-            for t in succ:
-                pred[t].append(s)
-        alive = set(self.accepting)
-        q = deque(alive)
-        while q:
-            t = q.popleft()
-            for s in pred[t]:
-                if s not in alive:
-                    alive.add(s)
-                    q.append(s)
-        return frozenset(s for s in range(self.num_states) if s not in alive)
+        """States from which no accepting state is reachable.
+
+        In a minimal complete DFA these are all equivalent, hence at most one state: the
+        rejecting sink, whose every letter loops back to itself."""
+        return frozenset(s for s, r in enumerate(self._roots)
+                         if r == ~s and not self._acc[s])
 
     def successors(self, state: int) -> list[int]:
-        return list(self._succ[state])
+        """Distinct successor states, in diagram order (computed on first request)."""
+        succ = self._succ[state]
+        if succ is None:
+            succ = self._succ[state] = self._table.leaves(self._roots[state])
+        return list(succ)
 
     def edges(self, state: int) -> list[tuple[int, Letter]]:
         """(successor, a smallest letter leading there) for each successor of `state`."""
@@ -185,12 +181,12 @@ class DFA:
         return None
 
     def is_empty(self) -> bool:
-        return all(t in self._dead for t in self._succ[self.initial])
+        return all(t in self._dead for t in self.successors(self.initial))
 
     def is_universal(self) -> bool:
         """Every non-empty trace is accepted."""
         seen: set[int] = set()
-        q = deque(self._succ[self.initial])
+        q = deque(self.successors(self.initial))
         while q:
             s = q.popleft()
             if s in seen:
@@ -198,7 +194,7 @@ class DFA:
             seen.add(s)
             if not self._acc[s]:
                 return False
-            q.extend(self._succ[s])
+            q.extend(self.successors(s))
         return True
 
     def includes(self, other: DFA) -> bool:

@@ -93,6 +93,13 @@ class _TooDeep(Exception):
         self.span = span
 
 
+class _BadKind(Exception):
+    """Two names in an argument that are not `any KIND`."""
+
+    def __init__(self, token: Token) -> None:
+        self.span = _tok_span(token)
+
+
 class _Builder(Transformer):  # type: ignore[type-arg]
     """Reductions -> AST nodes. Each new node's hash is taken at once, children first, so
     later hashing never recurses deeply; depth is tracked to enforce MAX_DEPTH."""
@@ -139,6 +146,12 @@ class _Builder(Transformer):  # type: ignore[type-arg]
 
     def arg_star(self, c: list[Token]) -> tuple[str, Token, Token]:
         return ("*", c[0], c[0])
+
+    def arg_kind(self, c: list[Token]) -> tuple[str, Token, Token]:
+        """`any button`: any control of one kind (the spec language's kind wildcard)."""
+        if str(c[0]) != "any":
+            raise _BadKind(c[0])
+        return (f"any {c[1]}", c[0], c[1])
 
     operand_name = arg_name
     operand_bool = arg_name
@@ -252,6 +265,10 @@ def parse_formula(text: str, *, line: int = 1, column: int = 1) -> Formula:
         s = _shift_span(e.span, line, column)
         raise LtlfSyntaxError(f"formula nested too deeply (more than {MAX_DEPTH} levels)",
                               *s) from None
+    except _BadKind as e:
+        s = _shift_span(e.span, line, column)
+        raise LtlfSyntaxError("two names in an argument: write `any KIND` for any control "
+                              "of a kind", *s, expected=["','", "')'"]) from None
     except UnexpectedInput as e:
         raise _convert(e, text, line, column) from None
     except (LarkError, RecursionError) as e:  # defensive: the contract is one exception type
@@ -315,7 +332,7 @@ def _accepted_after(text: str, pos: int) -> list[str]:
         for _ in ip.iter_parse():
             pass
         return readable_expected(ip.accepts())
-    except (LarkError, _TooDeep, RecursionError):
+    except (LarkError, _TooDeep, _BadKind, RecursionError):
         return []
 
 
@@ -324,7 +341,7 @@ def _accepted(e: UnexpectedToken) -> list[str]:
     try:
         ip = e.interactive_parser
         return readable_expected(ip.accepts()) if ip is not None else []
-    except (LarkError, _TooDeep, RecursionError):
+    except (LarkError, _TooDeep, _BadKind, RecursionError):
         return readable_expected(set(e.expected or ()))
 
 

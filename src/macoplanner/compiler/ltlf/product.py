@@ -25,9 +25,10 @@ Mode = Literal["and", "or"]
 
 
 def _top_state(d: DFA) -> int | None:
-    """The accepting sink (every continuation accepted), if the DFA has one."""
+    """The accepting sink (every continuation accepted), if the DFA has one: in a minimal DFA
+    it is the accepting state whose every letter loops back to itself."""
     for s in d.accepting:
-        if d.successors(s) == [s]:
+        if d._roots[s] == ~s:
             return s
     return None
 
@@ -376,9 +377,28 @@ class ProductRunner:
         return out
 
     def run(self, trace: Trace) -> list[int | None]:
-        """Reset, feed `trace`, and return `verdicts()`."""
+        """Check a whole trace: per component, its earliest violation (None: accepted).
+
+        Same result as `reset()`, `feed()` for each letter, `verdicts()`, but each component
+        runs over the trace on its own and stops where it dies, which is several times faster
+        than advancing all of them position by position."""
         _check_trace(trace)
         self.reset()
-        for letter in trace:
-            self.feed(letter)
+        letters_ = [x if isinstance(x, frozenset) else frozenset(x) for x in trace]
+        last = len(letters_) - 1
+        first: int | None = None
+        for i, (step, dead) in enumerate(zip(self._steps, self._dead, strict=True)):
+            s = self.states[i]
+            for pos, letter in enumerate(letters_):
+                s = step(s, letter)
+                if s in dead:
+                    self.dead_at[i] = pos
+                    if first is None or pos < first:
+                        first = pos
+                    break
+            self.states[i] = s
+        self.position = last
+        self._alive = [i for i, d in enumerate(self.dead_at) if d is None]
+        if first is not None:
+            self.first_dead = [i for i, d in enumerate(self.dead_at) if d == first]
         return self.verdicts()

@@ -16,7 +16,7 @@ import argparse
 from typing import Any
 
 EXIT_OK, EXIT_INPUT = 0, 2
-DEFAULT_MAX_STATES = 20_000
+DEFAULT_MAX_STATES = 2_000
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -121,7 +121,7 @@ def export(handle: Any, resolved: Any, rules: str, out_dir: Any, *,
         "states": len(ex.nodes), "complete": not ex.truncated and ex.complete,
         "truncated": ex.truncated, "actions": len(task.actions),
         "predicates": len(task.predicates), "enforced": sorted(ex.enforced),
-        "omitted_actions": task.omitted,
+        "omitted_actions": task.omitted, "idle_actions": task.idle,
     }
 
 
@@ -173,4 +173,6 @@ def _human(w: dict[str, Any]) -> str:
              f"action names → plan steps: {w['actions_file']}"]
     if w["omitted_actions"]:
         lines.append("never applicable here, left out: " + ", ".join(w["omitted_actions"]))
+    if w["idle_actions"]:
+        lines.append("no effect here, left out: " + ", ".join(w["idle_actions"]))
     return "\n".join(lines) + "\n"

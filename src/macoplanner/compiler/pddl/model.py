@@ -37,7 +37,7 @@ from macoplanner.compiler.pddl.explore import Constraint, Exploration
 from macoplanner.compiler.pddl.grounding import pddl_name, value_word
 from macoplanner.compiler.pddl.learn import Cube, Vector, holds, separate
 
-Formula = tuple[Any, ...]  # ("and", [..]) ("or", [..]) ("not", f) ("atom", name) ("true",)
+Formula = tuple[Any, ...]  # ("and", (..)) ("or", (..)) ("not", f) ("atom", name) ("true",)
 TRUE: Formula = ("true",)
 FALSE: Formula = ("false",)
 #: Above this many operators (the product of the disjunctions in an action's preconditions,
@@ -45,6 +45,9 @@ FALSE: Formula = ("false",)
 #: disjunction of the states where it is legal instead.
 MAX_SPLIT = 64
 HORIZON = "beyond_horizon"
+#: Every step costs STEP_COST, so the cheapest plan is a shortest one; among those, waits that
+#: run to a lower threshold are preferred (a tie-break below STEP_COST / 1000 per step).
+STEP_COST = 1_000_000
 
 
 @dataclass
@@ -83,6 +86,7 @@ class PAction:
     comments: list[str]
     preconditions: list[Clause]
     effects: list[CondEffect]
+    cost: int = 0
 
 
 @dataclass
@@ -97,6 +101,7 @@ class PTask:
     problem_header: list[str] = field(default_factory=list)
     goal_comments: list[str] = field(default_factory=list)
     omitted: list[str] = field(default_factory=list)  # actions never applicable
+    idle: list[str] = field(default_factory=list)  # actions that change nothing
 
 
 # ------------------------------------------------------------------ features
@@ -118,14 +123,16 @@ def features(ex: Exploration) -> tuple[list[Feature], list[Vector], dict[str, An
     feats: list[Feature] = []
     fixed: dict[str, Any] = {}
     slot_feats: list[tuple[int, Feature]] = []
+    phantom = _goal_values(ex)
     for i, s in enumerate(sym.slots):
         if i in ex.numbers.ignored:
             continue
-        vals = sorted({n.values[i] for n in ex.nodes}, key=_value_sort_key)
-        if len(vals) < 2:
+        seen = {n.values[i] for n in ex.nodes}
+        vals = sorted(seen | phantom.get(i, set()), key=_value_sort_key)
+        if len(vals) < 2 and i not in phantom:
             fixed[s.name] = vals[0] if vals else None
             continue
-        f = _slot_feature(ex, i, vals)
+        f = _slot_feature(ex, i, vals, seen)
         feats.append(f)
         slot_feats.append((i, f))
     rule_feats: list[tuple[int, Feature]] = []
@@ -141,20 +148,122 @@ def features(ex: Exploration) -> tuple[list[Feature], list[Vector], dict[str, An
         f = Feature("rule", k, name, vals, preds, legend)
         feats.append(f)
         rule_feats.append((k, f))
+    pos = [(i, {v: k for k, v in enumerate(f.values)}) for i, f in slot_feats]
+    rpos = [(k, {v: j for j, v in enumerate(f.values)}) for k, f in rule_feats]
     vectors = []
     for n in ex.nodes:
-        v = [f.values.index(n.values[i]) for i, f in slot_feats]
-        v += [f.values.index(n.rules[k]) for k, f in rule_feats]
+        v = [m[n.values[i]] for i, m in pos] + [m[n.rules[k]] for k, m in rpos]
         vectors.append(tuple(v))
     return feats, vectors, fixed
 
 
-def _slot_feature(ex: Exploration, i: int, vals: list[Any]) -> Feature:
+def _goal_values(ex: Exploration) -> dict[int, set[Any]]:
+    """Values the goal needs that no explored state has (so that the goal still reads as a
+    condition on named predicates where it is unreachable): one per unsatisfied atom."""
+    from macoplanner.checker.conditions import eval3
+
+    out: dict[int, set[Any]] = {}
+    if ex.goal is None:
+        return out
+    sym = ex.linked.cd.symbols
+    stack = [ex.goal]
+    while stack:
+        c = stack.pop()
+        if c[0] in ("and", "or"):
+            stack.extend(c[1])
+        elif c[0] == "not":
+            stack.append(c[1])
+        elif c[0] == "truth":
+            out.setdefault(c[1], set())
+            if not any(n.values[c[1]] is True for n in ex.nodes):
+                out[c[1]].add(True)
+        elif c[0] == "cmp":
+            for a, b in ((c[2], c[3]), (c[3], c[2])):
+                if a[0] != "slot" or b[0] not in ("const", "slot"):
+                    continue
+                i = a[1]
+                out.setdefault(i, set())
+                if b[0] != "const":
+                    continue
+                s = list(ex.nodes[0].values)
+                if any(eval3(c, _with(s, i, n.values[i])) is True for n in ex.nodes):
+                    continue
+                info = sym.slots[i]
+                if info.type == "number":
+                    k = b[1]
+                    a0, b0 = a[2] or (1.0, 0.0)
+                    base = (k - b0) / a0 if a0 else k
+                    cands: list[Any] = [base + d for d in (0.0, 1.0, -1.0, 0.5, -0.5)]
+                elif info.type == "bool":
+                    cands = [True, False]
+                else:
+                    cands = list(info.values)
+                hit = next((v for v in cands if eval3(c, _with(s, i, v)) is True), None)
+                if hit is not None:
+                    out[i].add(hit)
+    return out
+
+
+def _with(s: list[Any], i: int, v: Any) -> list[Any]:
+    t = list(s)
+    t[i] = v
+    return t
+
+
+def goal_formula(ex: Exploration, feats: list[Feature], cond: tuple[Any, ...]) -> Formula:
+    """The task's goal over the predicates, translated atom by atom (not learned): a
+    comparison becomes the feature's values that satisfy it."""
+    from macoplanner.checker.conditions import eval3
+
+    by_slot = {f.index: f for f in feats if f.kind == "slot"}
+    x0 = list(ex.nodes[0].values)
+
+    def tr(c: tuple[Any, ...]) -> Formula:
+        tag = c[0]
+        if tag == "const":
+            return TRUE if c[1] else FALSE
+        if tag == "not":
+            return negate(tr(c[1]))
+        if tag == "and":
+            return conj([tr(x) for x in c[1]])
+        if tag == "or":
+            return disj([tr(x) for x in c[1]])
+        from macoplanner.checker.conditions import deps
+
+        slots = sorted(deps(c))  # a fixed slot (no feature) keeps its one value
+        free = [(i, by_slot[i]) for i in slots if i in by_slot]
+        if not free:
+            return TRUE if eval3(c, x0) is True else FALSE
+        if len(free) == 1:
+            i, f = free[0]
+            assert f is not None
+            ok = frozenset(k for k, v in enumerate(f.values) if eval3(c, _with(x0, i, v)))
+            if not ok:
+                return FALSE
+            return TRUE if len(ok) == len(f.values) else literal(f, ok)
+        cubes = []
+        import itertools
+
+        for combo in itertools.product(*(range(len(f.values)) for _, f in free)):
+            s = list(x0)
+            for (i, f), k in zip(free, combo, strict=True):
+                s[i] = f.values[k]  # type: ignore[union-attr]
+            if eval3(c, s) is True:
+                cubes.append(conj([literal(f, frozenset({k}))  # type: ignore[arg-type]
+                                   for (_, f), k in zip(free, combo, strict=True)]))
+        return disj(cubes)
+
+    return tr(cond)
+
+
+def _slot_feature(ex: Exploration, i: int, vals: list[Any], seen: set[Any]) -> Feature:
     cd = ex.linked.cd
     s = cd.symbols.slots[i]
     base = pddl_name(s.name)
     if vals == [False, True] and s.type == "bool":
-        return Feature("slot", i, s.name, vals, [base], [f"{s.name} is true"])
+        legend = f"{s.name} is true" + ("" if True in seen else " (never in the explored "
+                                       "part)")
+        return Feature("slot", i, s.name, vals, [base], [legend])
     info = ex.numbers.info.get(i)
     preds, legend = [], []
     for v in vals:
@@ -178,6 +287,8 @@ def _slot_feature(ex: Exploration, i: int, vals: list[Any]) -> Feature:
         else:
             preds.append(f"{base}_is_{pddl_name(str(v))}")
             legend.append(f"{s.name} == {v}")
+        if v not in seen:
+            legend[-1] += " (never in the explored part)"
     return Feature("slot", i, s.name, vals, preds, legend)
 
 
@@ -205,7 +316,7 @@ def conj(parts: list[Formula]) -> Formula:
         out.extend(p[1] if p[0] == "and" else [p])
     if not out:
         return TRUE
-    return out[0] if len(out) == 1 else ("and", out)
+    return out[0] if len(out) == 1 else ("and", tuple(out))
 
 
 def disj(parts: list[Formula]) -> Formula:
@@ -218,7 +329,7 @@ def disj(parts: list[Formula]) -> Formula:
         out.extend(p[1] if p[0] == "or" else [p])
     if not out:
         return FALSE
-    return out[0] if len(out) == 1 else ("or", out)
+    return out[0] if len(out) == 1 else ("or", tuple(out))
 
 
 def negate(p: Formula) -> Formula:
@@ -291,13 +402,27 @@ def build(ex: Exploration, *, domain: str | None = None, problem: str | None = N
 
     actions: list[PAction] = []
     omitted: list[str] = []
+    waits = sorted((g for g in ex.grounds if g.wait is not None),
+                   key=lambda g: (g.wait.target if g.wait.target is not None else 0.0, g.name))
+    rank = {g.name: min(k + 1, 999) for k, g in enumerate(waits)}
+    idle: list[str] = []
     for g, gr in enumerate(ex.grounds):
         pa = _action(ex, g, feats, vectors, domains, expanded)
         if pa is None:
             omitted.append(gr.name)
+        elif not pa.effects:  # changes nothing anywhere: no plan needs it
+            idle.append(gr.name)
         else:
+            pa.cost = STEP_COST + rank.get(gr.name, 0)
             actions.append(pa)
-    actions.append(_finish(ex, feats, vectors, domains))
+    goal_f = None
+    if ex.goal is not None:
+        goal_f = goal_formula(ex, feats, ex.goal)
+        for k, n in enumerate(nodes):  # the translation must agree with the checker
+            if _eval(goal_f, feats, vectors[k]) != n.goal:
+                raise AssertionError(f"{cd.name}: the goal's PDDL translation disagrees with "
+                                     "the checker on an explored state")
+    actions.append(_finish(ex, feats, vectors, domains, goal_f))
 
     preds: list[tuple[str, str]] = []
     for f in feats:
@@ -315,13 +440,8 @@ def build(ex: Exploration, *, domain: str | None = None, problem: str | None = N
         else:
             init.append(f.preds[k])
 
-    goal_comments: list[str] = []
+    goal_comments = ["the plan has ended: `finish` requires the task's goal"]
     goal: Formula = ("atom", "finished")
-    if ex.goal is not None:
-        gp = [i for i, n in enumerate(nodes) if n.goal]
-        gn = [i for i, n in enumerate(nodes) if not n.goal]
-        goal = conj([goal, dnf(feats, separate(vectors, gp, gn, domains))])
-        goal_comments.append("the task's goal holds when the plan ends")
     name = pddl_name(cd.name)
     header = [f"macoplanner: device {cd.name}" + (f" ({cd.title})" if cd.title else ""),
               "generated from the spec's compiled action model, rules and Safety FSMs by "
@@ -333,6 +453,8 @@ def build(ex: Exploration, *, domain: str | None = None, problem: str | None = N
               + " (preconditions of the action model always)"]
     if omitted:
         header.append("never applicable in the explored part: " + ", ".join(omitted))
+    if idle:
+        header.append("no effect anywhere in the explored part (left out): " + ", ".join(idle))
     header.extend(note or [])
     problem_header = []
     if fixed:
@@ -343,7 +465,31 @@ def build(ex: Exploration, *, domain: str | None = None, problem: str | None = N
         problem_header.append("not modelled (no enforced constraint or goal depends on them): "
                               + ", ".join(names))
     return PTask(domain or name, problem or f"{name}_task", header, preds, actions, init, goal,
-                 problem_header, goal_comments, omitted)
+                 problem_header, goal_comments, omitted, idle)
+
+
+def _eval(f: Formula, feats: list[Feature], v: Vector) -> bool:
+    """A formula on an explored state (its feature vector)."""
+    tag = f[0]
+    if tag == "true":
+        return True
+    if tag == "false":
+        return False
+    if tag == "not":
+        return not _eval(f[1], feats, v)
+    if tag == "and":
+        return all(_eval(x, feats, v) for x in f[1])
+    if tag == "or":
+        return any(_eval(x, feats, v) for x in f[1])
+    name = f[1]
+    for k, fe in enumerate(feats):
+        if name in fe.preds:
+            if fe.boolean:
+                return v[k] == 1
+            return fe.preds[v[k]] == name
+    if name in ("finished", HORIZON):
+        return False
+    raise KeyError(name)
 
 
 def _show(v: Any, cd: Any, name: str) -> str:
@@ -405,8 +551,14 @@ def _action(ex: Exploration, g: int, feats: list[Feature], vectors: list[Vector]
     for _, cubes in clauses:
         split *= _split_size(cubes, feats)
     if split <= MAX_SPLIT:
-        for notes, cubes in clauses:
-            pre.append(Clause(notes, negate(dnf(feats, cubes))))
+        merged: dict[Formula, Clause] = {}
+        for notes, cubes in clauses:  # two constraints that forbid the same states: one clause
+            f = negate(dnf(feats, cubes))
+            if f in merged:
+                merged[f].comments.extend(notes)
+            else:
+                merged[f] = Clause(list(notes), f)
+                pre.append(merged[f])
     else:
         notes = ["legal exactly in these states, under:"]
         for n, _ in clauses:
@@ -490,8 +642,10 @@ def _effect_comments(ex: Exploration, g: int, f: Feature, i: int, edges: dict[in
 
 
 def _finish(ex: Exploration, feats: list[Feature], vectors: list[Vector],
-            domains: list[int]) -> PAction:
+            domains: list[int], goal: Formula | None) -> PAction:
     pre = [Clause([], ("not", ("atom", "finished")))]
+    if goal is not None:
+        pre.append(Clause(["the task's goal holds in the last state"], goal))
     for name in ex.tracked:
         P = [i for i, n in enumerate(ex.nodes) if name in n.open_rules]
         if not P:

@@ -11,7 +11,7 @@ from __future__ import annotations
 from macoplanner.compiler.pddl.model import CondEffect, Formula, PAction, PTask
 
 REQUIREMENTS = (":strips", ":negative-preconditions", ":disjunctive-preconditions",
-                ":conditional-effects")
+                ":conditional-effects", ":action-costs")
 WIDTH = 100
 
 
@@ -57,6 +57,7 @@ def domain_text(t: PTask) -> str:
     for name, legend in t.predicates:
         out.append(f"    ({name})" + (f"  ; {legend}" if legend else ""))
     out.append("  )")
+    out.append("  (:functions (total-cost) - number)")
     for a in t.actions:
         out.extend(_action(a))
     out.append(")")
@@ -74,11 +75,9 @@ def _action(a: PAction) -> list[str]:
         out.extend(_lines(c.formula, "      "))
     out[-1] += ")"
     out.append("    :effect (and")
-    if not a.effects:
-        out.append("      (and)")
     for e in a.effects:
         out.extend(_effect(e))
-    out[-1] += "))"
+    out.append(f"      (increase (total-cost) {a.cost})))")
     return out
 
 
@@ -102,9 +101,11 @@ def problem_text(t: PTask) -> str:
     out.append(f"  (:domain {t.domain})")
     out.append("  (:init")
     out.extend(f"    ({p})" for p in t.init)
-    out[-1] += ")"
+    out.append("    (= (total-cost) 0))")
     out.extend(_comment(c, "  ") for c in t.goal_comments)
     out.append("  (:goal")
     out.extend(_lines(t.goal, "    "))
-    out[-1] += "))"
+    out[-1] += ")"
+    out.append("  ; a shortest plan; among those, the shorter waits")
+    out.append("  (:metric minimize (total-cost)))")
     return "\n".join(out) + "\n"
