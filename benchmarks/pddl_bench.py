@@ -145,8 +145,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  Fast Downward solve:     median {so['median'] * 1000:.0f} ms, "
           f"max {so['max'] * 1000:.0f} ms (target: median <= {SOLVE_MEDIAN_TARGET_S:g} s)")
     lengths = [r["plan_length"] for r in subset["tasks"]]
-    print(f"  plan length: median {statistics.median(lengths):g}, max {max(lengths)} "
-          f"(walk depth median {statistics.median(r['walk_depth'] for r in subset['tasks']):g})")
+    same = sum(r["plan_length"] == r["walk_depth"] for r in subset["tasks"])
+    print(f"  plan length: median {statistics.median(lengths):g}, max {max(lengths)}; "
+          f"equal to the shortest distance in the walk's exploration for {same} of "
+          f"{len(lengths)}")
     ra, rc = procs["ratio_all"], procs["ratio_acting"]
     print(f"procedure tasks: {len(procs['rows'])}, "
           f"{sum(r['reachable'] for r in procs['rows'])} solved and verified")

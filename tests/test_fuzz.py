@@ -243,3 +243,34 @@ def test_optimized_checks_effect_results_that_change_nothing(tmp_path: Path) -> 
 
     _, cd = _toy(tmp_path)
     assert run_compiled(cd, PRESS).verdict == "rejected"
+
+
+# A positional control with a `rotation` range accepts rotate with a number: an angle turned,
+# which sets no position (docs/checker.md; lint's E017: "a rotate value a position or a number
+# in the control's unit"). The optimized verifier refuses the number when the range has no unit.
+TURN = """device toy {
+  manual m "toy.md"
+  control DIAL: selector {LOW, HIGH} { at 10, 10 mm  size 10 mm  rotation 0 .. 90 } @m:1
+}
+"""
+TURN_PLAN = [{"action": "rotate", "target": "DIAL", "value": 45}]
+
+
+def test_reference_turns_a_unitless_rotation(tmp_path: Path) -> None:
+    from checker_support import compile_text
+    from macoplanner.checker.reference import ReferenceVerifier
+
+    compile_text(tmp_path, TURN)
+    d = load_spec([tmp_path / "toy.maco"]).spec.device("toy")
+    assert d is not None
+    res = ReferenceVerifier(d).run({"device": "toy", "steps": TURN_PLAN})
+    assert res.accepted and res.states[-1] == {"DIAL": "LOW"}
+
+
+@pytest.mark.xfail(strict=True, reason="plans.normalize_one treats a number as an angle only "
+                   "when the rotation range has a unit")
+def test_optimized_turns_a_unitless_rotation(tmp_path: Path) -> None:
+    from checker_support import compile_text, run_compiled
+
+    cd = compile_text(tmp_path, TURN)
+    assert run_compiled(cd, TURN_PLAN).accepted

@@ -2,17 +2,20 @@
 
 * on random plans over the shipped devices (seeds of the fuzzer and random steps of each
   device's vocabulary, from random initial states), both verifiers give the same verdict and
-  the same (kind, rule, step) violations, or both refuse the plan;
-* prefix-closed violations survive appended steps;
+  the same (kind, rule, step) violations, or both refuse the plan, and a rejected plan's
+  prefix-closed violations survive appended steps;
+* the same on random well-formed devices (`strategies.devices`), which reach corners the
+  shipped specs do not (a fixed number of devices: `FUZZ_RANDOM_DEVICES`, default 1000);
 * the reference's progression-based earliest violation agrees with the LTLf engine's DFA on
   random formulas and traces (past operators included).
 
-Sizes are tuned so that the "ci" profile (10,000 examples each) runs in a few minutes.
+Sizes are tuned so that the "ci" profile (10,000 examples) runs in about a minute and a half.
 """
 
 from __future__ import annotations
 
 import functools
+import os
 import random
 from pathlib import Path
 from typing import Any
@@ -20,16 +23,18 @@ from typing import Any
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from macoplanner.checker.compiled import compile_device
+from macoplanner.checker.compiled import CompileError, compile_device
 from macoplanner.checker.fuzz_check import Checks
 from macoplanner.checker.fuzz_gen import Generator
 from macoplanner.checker.reference_ltl import RuleLtl, Unsupported
 from macoplanner.compiler.ltlf import compile_dfa
 from macoplanner.grammar.loader import load_spec
+from strategies import devices, plans
 from test_ltlf_strategies import formulas, traces
 
 ROOT = Path(__file__).resolve().parent.parent
 DEVICES = ("engine", "generator", "laser", "motor_drive")
+RANDOM_DEVICES = int(os.environ.get("FUZZ_RANDOM_DEVICES", "1000"))
 
 
 @functools.cache
@@ -101,3 +106,29 @@ def test_progression_agrees_with_the_dfa(f: Any, trace: list[frozenset[str]],
         states = d.run(trace)
         doomed = next((i for i, q in enumerate(states) if d.is_dead(q)), None)
         assert ref.violation(trace, False) == doomed
+
+
+@settings(max_examples=RANDOM_DEVICES, deadline=None, database=None,
+          suppress_health_check=list(HealthCheck))
+@given(st.data())
+def test_verifiers_agree_on_random_devices(data: st.DataObject) -> None:
+    """Random well-formed devices stress corners the shipped specs never reach (unbound
+    positional controls, unitless parameters, odd wildcards). A fixed number of devices,
+    each with fuzzer plans and schema-level random plans, whatever the profile: compiling a
+    device costs far more than checking a plan."""
+    device = data.draw(devices())
+    if any(c.positions and c.geometry.rotation is not None and c.geometry.rotation_unit is None
+           for c in device.controls):
+        return  # known deviation: see test_fuzz.py::test_optimized_turns_a_unitless_rotation
+    try:
+        cd = compile_device(device)
+    except CompileError:
+        return
+    checks = Checks(device, cd, unchanged_effect_limits=False)
+    gen = Generator(device, cd, random.Random(data.draw(st.integers(0, 2**16))))
+    stream = gen.plans()
+    cases = [next(stream) for _ in range(8)]
+    cases += [data.draw(plans(device)).model_dump(exclude_none=True) for _ in range(2)]
+    for plan in cases:
+        failure, _, _ = checks.differential(plan)
+        assert failure is None, (plan, failure.message)

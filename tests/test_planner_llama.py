@@ -73,7 +73,7 @@ def test_a_small_real_model_cannot_get_an_unverified_plan_through(llama_server, 
     rc = main(["plan", "verify READY, then START", "--specs", "specs", "--device",
                "motor_drive", "--state", str(state), "--proposer", "openai",
                "--llm-base-url", llama_server, "--llm-model", "gemma-3-270m",
-               "--llm-max-tokens", "160", "--k", "4", "--format", "json", "-o", str(out)])
+               "--llm-max-tokens", "96", "--k", "4", "--format", "json", "-o", str(out)])
     doc = json.loads(capsys.readouterr().out)
     assert rc in (0, 1)
     assert 1 <= len(doc["candidates"]) <= 4

@@ -8,12 +8,15 @@ import time
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
 
 from macoplanner.cli import main
 from macoplanner.compiler.lint.checks import static_checks
 from macoplanner.compiler.lint.semantic import semantic_checks
 from macoplanner.grammar.codes import CODES
-from macoplanner.grammar.loader import load_spec
+from macoplanner.grammar.loader import LoadResult, load_spec
+from macoplanner.ir_schema import model as M
+from strategies import devices
 
 ROOT = Path(__file__).resolve().parent.parent
 SPECS = ROOT / "tests" / "specs"
@@ -181,3 +184,17 @@ def test_precondition_state_changes_as_little_as_possible() -> None:
     v = changed("temp_c > 30.5 degC & temp_c < 33 degC")["temp_c"]
     assert v in (31.0, 32.0)  # a whole number where one fits
     assert minimal_state(cd, space, parse_condition("temp_c > 60 degC")) is None
+
+
+# ------------------------------------------------------------------ robustness
+
+
+@settings(max_examples=300, deadline=None, database=None,
+          suppress_health_check=list(HealthCheck))
+@given(devices())
+def test_random_devices_never_crash_the_semantic_layer(device: M.Device) -> None:
+    """Random well-formed devices (inconsistent rules, odd FSMs and procedures included)
+    give semantic findings, never exceptions."""
+    result = LoadResult(M.Spec(devices=(device,)), [], {})
+    for d in semantic_checks(result):
+        assert d.code in SEMANTIC_CODES and d.severity == CODES[d.code].severity

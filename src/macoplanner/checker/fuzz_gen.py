@@ -119,9 +119,18 @@ class Generator:
                 if positions:
                     out += [{"action": "rotate", "target": c.name, "value": p}
                             for p in positions]
+                    out += [self._rotate(c, v) for v in self._angles(c)]
                 else:
                     out += [self._rotate(c, v) for v in self.rotate_values(c)]
         return out
+
+    def _angles(self, c: Any) -> list[float]:
+        """Angles turned on a positional control with a `rotation` range (no setting)."""
+        ir = next((x for x in self.device.controls if x.name == c.name), None)
+        if ir is None or ir.geometry.rotation is None or c.rot_unit is None:
+            return []
+        lo, hi = ir.geometry.rotation
+        return sorted({float(lo), float(hi), (lo + hi) / 2.0})
 
     def rotate_values(self, c: Any) -> list[float]:
         """Numbers for a knob (in its value unit): its variable's values, its range and just

@@ -107,10 +107,20 @@ class PatternTable:
         self.__init__(keys)  # type: ignore[misc]
 
 
+SETTING_PRIMITIVES = frozenset({"toggle", "rotate"})
+
+
+def _same_setting(prim: str, a: Action) -> bool:
+    """`toggle(C, P)` and `rotate(C, P)` to a named position are one operator command (set C
+    to P): a rule written with one primitive must also catch the other (fail-closed)."""
+    return prim in SETTING_PRIMITIVES and a.primitive in SETTING_PRIMITIVES and isinstance(
+        a.value, str)
+
+
 def matches(k: PatternKey, a: Action, symbols: Symbols, units: UnitTable) -> bool:
     """Whether action `a` matches pattern `k` (wildcards `*`, `any KIND`)."""
     prim, tk, tv, vk, vv = k
-    if prim != a.primitive:
+    if prim != a.primitive and not _same_setting(prim, a):
         return False
     if tk == "name" and a.target != tv:
         return False

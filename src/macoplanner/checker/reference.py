@@ -2,10 +2,14 @@
 
 `macoplanner fuzz` compares it with the optimized verifier (`checker.verify`), which compiles
 conditions into generated code, tabulates DFAs, caches per-action plans and shares states
-between steps. This one shares nothing with that path but the IR: conditions, patterns and
-units are evaluated by `reference_eval` over the expression trees; LTLf rules by the textbook
-evaluator `compiler.ltlf.reference.holds` plus formula progression (`reference_ltl`); the
-Safety FSM by replaying every micro-state against the transition table.
+between steps. This one shares nothing with that path but the IR (and the parsers that build
+it: the spec's condition syntax, LTLf formulas, the plan.json schema): conditions, patterns
+and units are evaluated by `reference_eval` over the expression trees; LTLf rules by the
+textbook evaluator `compiler.ltlf.reference.holds` plus formula progression
+(`reference_ltl`); the Safety FSM by replaying every micro-state against the transition
+table. Where docs/spec-language.md leaves a choice open, docs/checker.md decides (rule ids,
+step numbers of an empty plan, what an FSM's modes are, an angle turned on a positional
+control).
 
 One step u in state x (the rollout f̂):
 
@@ -76,13 +80,19 @@ class RefResult:
 
 
 class ReferenceVerifier:
-    """One device; `run(plan)` verifies a plan document (a dict or `ir_schema.plan.Plan`)."""
+    """One device; `run(plan)` verifies a plan document (a dict or `ir_schema.plan.Plan`).
 
-    def __init__(self, device: M.Device) -> None:
+    `unchanged_effect_limits=False` skips the limits of an action's effect results when the
+    effects change nothing, as the optimized verifier does today (a known deviation from
+    the docs, see `test_optimized_checks_effect_results_that_change_nothing`): tests that
+    compare the two on random specs use it so that other differences stay visible."""
+
+    def __init__(self, device: M.Device, *, unchanged_effect_limits: bool = True) -> None:
         from macoplanner.compiler.ltlf import parse_formula
         from macoplanner.grammar.parser import parse_condition
 
         self.device = device
+        self.unchanged_effect_limits = unchanged_effect_limits
         self.m = Model(device)
         self.rules = [(r, RuleLtl(parse_formula(r.formula))) for r in device.rules]
         self.atoms: dict[str, Any] = {}
@@ -187,7 +197,11 @@ class ReferenceVerifier:
         if s.action == "press":
             return Act("press", c.name)
         positions = self.m.positions(c)
-        if s.action == "toggle" or positions:
+        # a number rotated on a positional control with a rotation range is an angle turned
+        # (docs/checker.md): patterns may match it, the setting stays a position
+        turned = (s.action == "rotate" and bool(positions) and c.geometry.rotation is not None
+                  and not (isinstance(s.value, str) and _number(s.value) is None))
+        if (s.action == "toggle" or positions) and not turned:
             if s.unit is not None or not isinstance(s.value, str) or s.value not in positions:
                 raise RefInputError(f"{s.value!r} is not a position of {c.name}")
             return Act(s.action, c.name, s.value)
@@ -272,7 +286,9 @@ class ReferenceVerifier:
         builtin = None
         if act.primitive in ("toggle", "rotate"):
             var = m.setting(act.target or "")
-            if var is not None:
+            # a position sets an enum setting, a number a numeric one (an angle turned on a
+            # positional control sets nothing)
+            if var is not None and isinstance(act.value, str) == (m.vars[var].type == "enum"):
                 builtin = (var, act.value)
                 if m.vars[var].type == "number":
                     self._check_limits(res, var, act.value, k)
@@ -332,9 +348,10 @@ class ReferenceVerifier:
             new[var] = v
         for var, d in deltas.items():
             new[var] = x[var] + d
-        for var in (*assigned, *deltas):
-            if m.vars[var].type == "number":
-                self._check_limits(res, var, new[var], k)
+        if self.unchanged_effect_limits or new != base:
+            for var in (*assigned, *deltas):
+                if m.vars[var].type == "number":
+                    self._check_limits(res, var, new[var], k)
         return new
 
     def _value(self, o: Any, x: State, act: Act | None, var: str, delta: bool) -> Any:

@@ -122,10 +122,11 @@ class Model:
         return self.vars[v].values if v is not None and self.vars[v].type == "enum" else ()
 
     def value_unit(self, c: M.Control) -> str | None:
-        """The unit of a number given to the control: its variable's (`$value` is "the
-        step's value converted to the variable's unit"), else its rotation's."""
+        """The unit of a number given to the control: its numeric variable's (`$value` is
+        "the step's value converted to the variable's unit"), else its rotation's (an angle
+        turned)."""
         v = self.setting(c.name)
-        if v is not None:
+        if v is not None and self.vars[v].type == "number":
             return self.vars[v].unit
         return c.geometry.rotation_unit if c.geometry.rotation is not None else None
 
@@ -233,7 +234,9 @@ class Model:
     # -------------------------------------------------------------- patterns
 
     def matches(self, p: X.Pattern, a: Act) -> bool:
-        if p.primitive != a.primitive:
+        setting = {"toggle", "rotate"}
+        same_setting = {p.primitive, a.primitive} <= setting and isinstance(a.value, str)
+        if p.primitive != a.primitive and not same_setting:
             return False
         t = p.target
         if isinstance(t, X.TargetName) and a.target != t.name:

@@ -283,6 +283,7 @@ class FastDownwardProposer:
     def propose(self, task: ProposalTask, evidence: list[Any],
                 feedback: str | None) -> Plan | Infeasible:
         from macoplanner.checker.plans import InputError
+        from macoplanner.compiler.pddl.explore import AbstractionTooLarge
         from macoplanner.compiler.pddl.loading import load_device
         from macoplanner.compiler.pddl.task import resolve
 
@@ -296,7 +297,10 @@ class FastDownwardProposer:
             resolved = resolve(handle.linked, dict(task.initial_state), task.goal)
         except InputError as e:
             return Infeasible(f"the task cannot be used: {e}")
-        sol = solve_task(handle, resolved)
+        try:
+            sol = solve_task(handle, resolved)
+        except AbstractionTooLarge as e:
+            return Infeasible(f"undecided: {e}")
         if not sol.reachable:
             return Infeasible("the goal is unreachable under the spec's rules",
                               {"core": sorted(sol.core)})

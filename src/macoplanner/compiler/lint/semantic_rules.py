@@ -9,8 +9,12 @@
   two equivalent rules only the later one is reported; the message names a minimal set of
   rules that imply it.
 * E061 unsatisfiable spec: no trace from the initial state satisfies all rules. The empty
-  plan accepted by the verifier is the usual witness; otherwise the rules' product over
-  consistent letters, with the first letter fixed by the initial state, must be non-empty.
+  plan accepted by the verifier (rules, FSMs and all) is the usual witness; otherwise the
+  rules' product over consistent letters, with the first letter fixed by the initial state,
+  is searched. Only an empty product is reported: it proves that no plan can pass, whereas a
+  failed search for a concrete plan (timers, numbers) would prove nothing. The Safety FSMs
+  are not part of that search (their mode changes come from the action model); they can
+  reject only plans with steps, so they never make the empty plan fail.
 """
 
 from __future__ import annotations

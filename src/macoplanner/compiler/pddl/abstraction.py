@@ -31,6 +31,7 @@ Affine = tuple[float, float]
 FLIP = {"==": "==", "!=": "!=", "<": ">", "<=": ">=", ">": "<", ">=": "<="}
 #: ops whose truth changes between just below T and T itself, and between T and just above.
 AT_OPS = frozenset({">=", "<", "==", "!="})
+HEADROOM_FACTOR = 20.0
 PAST_OPS = frozenset({">", "<=", "==", "!="})
 
 
@@ -273,6 +274,15 @@ def analyse(cd: CompiledDevice, x0: list[Any], conds: Iterable[tuple[Any, ...]] 
                 for m in groups.get(find(x), [x]):
                     timer[m] = False
 
+    # Merging is exact for every comparison, not for a range limit far above the thresholds:
+    # there the merged value stands in for real values that a long enough wait pushes past
+    # the limit. Such limits are a day or more away in practice; a timer that starts within
+    # HEADROOM_FACTOR times the largest timer threshold of its upper limit stays exact.
+    tops = [max(cuts[i]) for i in timer if timer[i] and cuts[i]]
+    headroom = HEADROOM_FACTOR * max([*tops, 1.0])
+    upper: dict[int, float] = {}
+    for lim in cd.limits:
+        upper[lim.slot] = min(upper.get(lim.slot, float("inf")), lim.hi)
     info: dict[int, NumberInfo] = {}
     for i in sorted(numeric):
         own = comps.const.get(i, {})
@@ -281,7 +291,9 @@ def analyse(cd: CompiledDevice, x0: list[Any], conds: Iterable[tuple[Any, ...]] 
         gcuts = sorted({c for m in group for c in cuts[m]})
         eps = _epsilon(gcuts)
         merge = rep = None
-        if timer.get(i):
+        near = any(upper.get(m, float("inf")) - max(float(x0[m]), gcuts[-1] if gcuts else 0.0)
+                   < headroom for m in group)
+        if timer.get(i) and not near:
             if gcuts:
                 merge, rep = gcuts[-1], gcuts[-1] + eps
             else:  # compared with nothing: every value is the same for the spec

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from macoplanner.compiler.pddl.model import Formula, PTask
+from macoplanner.compiler.pddl.formulas import Formula
+from macoplanner.compiler.pddl.model import PTask
 
 
 def to_problem(task: PTask) -> Any:

@@ -8,7 +8,8 @@ safety clause, FSM or requirement — and which manual passage — each precondi
 
 from __future__ import annotations
 
-from macoplanner.compiler.pddl.model import CondEffect, Formula, PAction, PTask
+from macoplanner.compiler.pddl.formulas import Formula
+from macoplanner.compiler.pddl.model import CondEffect, PAction, PTask
 
 REQUIREMENTS = (":strips", ":negative-preconditions", ":disjunctive-preconditions",
                 ":conditional-effects", ":action-costs")
