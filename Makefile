@@ -5,7 +5,15 @@ BIN     := $(VENV)/bin
 STAMP   := $(VENV)/.installed
 APT_PKGS := mona
 
-.PHONY: setup demo test lint bench clean apt
+# Optional: llama.cpp's OpenAI-compatible server + Gemma 3 270M for the slow real-model planner
+# test (tests/test_planner_llama.py skips without them). Built from source (~8 min on 2 cores),
+# portably: -march=native emits AMX code that a VM may advertise but not enable (ldtilecfg
+# faults), so the CPU features are named instead.
+LLM_APT_PKGS := g++ cmake
+LLAMA_CMAKE_ARGS ?= -DGGML_NATIVE=OFF -DGGML_AVX=ON -DGGML_AVX2=ON -DGGML_FMA=ON -DGGML_F16C=ON \
+	-DGGML_AVX512=OFF -DGGML_AMX_TILE=OFF -DGGML_AMX_INT8=OFF -DGGML_AMX_BF16=OFF
+
+.PHONY: setup demo test lint bench clean apt setup-llm
 
 setup: $(STAMP)
 
@@ -21,6 +29,11 @@ $(STAMP): pyproject.toml | apt
 	$(BIN)/python -m pip install -q --upgrade pip setuptools wheel
 	$(BIN)/python -m pip install -q -e '.[dev]'
 	touch $(STAMP)
+
+setup-llm: setup
+	@missing=""; for p in $(LLM_APT_PKGS); do dpkg -s $$p >/dev/null 2>&1 || missing="$$missing $$p"; done; \
+	if [ -n "$$missing" ]; then (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq $$missing) >/dev/null; fi
+	CMAKE_ARGS="$(LLAMA_CMAKE_ARGS)" $(BIN)/python -m pip install -q -e '.[llm-server]'
 
 demo: setup
 	$(BIN)/macoplanner lint --summary specs/

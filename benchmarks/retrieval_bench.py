@@ -82,6 +82,13 @@ def check_spans(queries: list[dict[str, Any]], items: dict[str, dict[str, Any]])
 
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
+    if args.cache_dir:
+        return _run(args, Path(args.cache_dir))
+    with tempfile.TemporaryDirectory(prefix="mp-emb-") as tmp:
+        return _run(args, Path(tmp))
+
+
+def _run(args: argparse.Namespace, cache: Path) -> dict[str, Any]:
     sys.path.insert(0, str(ROOT / "src"))
     import os
 
@@ -93,7 +100,6 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     from macoplanner.planner_bridge.session import open_session
 
     queries = load_set(Path(args.set))
-    cache = Path(args.cache_dir) if args.cache_dir else Path(tempfile.mkdtemp(prefix="mp-emb-"))
     t0 = time.perf_counter()
     enc = ev.encoder(args.model or DEFAULT_MODEL, cache)
     model_load = time.perf_counter() - t0
@@ -171,8 +177,9 @@ def render(res: dict[str, Any]) -> str:
         out.append(row)
     out.append("")
     cold = res["cold_query_s"]
-    out.append(f"query latency, cold (all four configurations, query embeddings computed): mean "
-               f"{1000 * cold['mean']:.0f} ms, p95 {1000 * cold['p95']:.0f} ms")
+    out.append(f"query latency, first call (all four configurations; query embeddings computed "
+               f"unless --cache-dir holds them): mean {1000 * cold['mean']:.0f} ms, p95 "
+               f"{1000 * cold['p95']:.0f} ms")
     out.append("query latency at K=8, warm (query embeddings cached: ranking, gating):")
     for c in CONFIGS:
         lat = res["latency"][c]

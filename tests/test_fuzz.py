@@ -122,7 +122,7 @@ def _spec_test_plans(name: str) -> list[dict[str, Any]]:
     from macoplanner.checker.abstraction import abstract
     from macoplanner.checker.plans import normalize_call
     from macoplanner.checker.procedures import instantiate
-    from macoplanner.compiler.lint.semantic_procedures import given
+    from macoplanner.checker.testrun import given_document as given
 
     d = device(name)
     g = generator(name)

@@ -166,7 +166,8 @@ class Generator:
         from macoplanner.checker.plans import InputError, normalize_call
         from macoplanner.checker.procedures import instantiate
         from macoplanner.checker.rollout import SpecModelError
-        from macoplanner.compiler.lint.semantic_procedures import given, minimal_state
+        from macoplanner.checker.testrun import given_document as given
+        from macoplanner.compiler.lint.semantic_procedures import minimal_state
         from macoplanner.compiler.lint.semantic_z3 import StateSpace
 
         d = self.device

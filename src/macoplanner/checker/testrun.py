@@ -61,7 +61,8 @@ def matches(f: Finding, rule: str, step: int) -> bool:
     return f.step == step and (f.rule == rule or (rule in KINDS and f.kind == rule))
 
 
-def _given(test: Any) -> dict[str, Any]:
+def given_document(test: Any) -> dict[str, Any]:
+    """A test's `given` as an initial-state document (what Abs() reads)."""
     from macoplanner.ir_schema import expr as X
 
     out: dict[str, Any] = {}
@@ -85,7 +86,7 @@ def run_test(linked: LinkedDevice, device: Any, test: Any) -> Outcome:
     o = Outcome(device.name, test.name, test.expect)
     cd = linked.cd
     try:
-        x0 = abstract(cd, _given(test))
+        x0 = abstract(cd, given_document(test))
         if test.run is not None:
             if not any(p.name == test.run for p in device.procedures):
                 o.error = f"run {test.run}: no such procedure"

@@ -19,6 +19,7 @@ from typing import Any
 
 from macoplanner.checker import conditions as C
 from macoplanner.checker.compiled import CompiledDevice
+from macoplanner.checker.testrun import given_document
 from macoplanner.checker.values import fmt_number, value_text
 from macoplanner.compiler.lint.semantic_context import DeviceContext
 from macoplanner.compiler.lint.semantic_z3 import StateSpace, real
@@ -42,7 +43,7 @@ def precondition_states(cd: CompiledDevice, space: StateSpace, device: M.Device,
     tests = [t for t in device.tests if t.run == proc.name and t.expect == "accepted"]
     for t in tests:
         try:
-            yield f"the state of test {t.name}", abstract(cd, given(t))
+            yield f"the state of test {t.name}", abstract(cd, given_document(t))
         except InputError:
             continue
     if tests:
@@ -59,19 +60,6 @@ def precondition_states(cd: CompiledDevice, space: StateSpace, device: M.Device,
             f"{slots[i].name} = {value_text(v, slots[i].unit)}" for i, v in changed.items())
     yield label, abstract(cd, {slots[i].name: _doc_value(v, slots[i].unit)
                                for i, v in changed.items()})
-
-
-def given(test: M.SpecTest) -> dict[str, Any]:
-    """A test's `given` as an initial-state document."""
-    out: dict[str, Any] = {}
-    for k, v in test.given.items():
-        if isinstance(v, X.Ref):
-            out[k] = v.name
-        elif isinstance(v, X.BoolLit):
-            out[k] = v.value
-        else:
-            out[k] = fmt_number(v.value) + (f" {v.unit}" if v.unit else "")
-    return out
 
 
 def _doc_value(v: Any, unit: str | None) -> Any:
