@@ -38,6 +38,10 @@ setup-llm: setup
 demo: setup
 	$(BIN)/macoplanner lint --summary specs/
 	$(BIN)/macoplanner fmt --check specs/
+	$(BIN)/macoplanner test specs/ --coverage-threshold 100 | tail -n 3
+	$(BIN)/macoplanner check examples/generator_stop.json --specs specs/
+	@# the paper's example: OFF pressed under load is rejected (exit 1 is the expected answer)
+	$(BIN)/macoplanner check examples/generator_stop_with_load.json --specs specs/ || test $$? -eq 1
 
 test: setup
 	$(BIN)/ruff check src tests benchmarks
