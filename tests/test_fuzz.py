@@ -236,8 +236,6 @@ def test_reference_checks_every_effect_result(tmp_path: Path) -> None:
         assert ref.run(plan).triples() == {("parameter", "level_sp", 1)}
 
 
-@pytest.mark.xfail(strict=True, reason="the optimized verifier checks effect results only "
-                   "when they change the state (rollout.effects2 / the fused effects)")
 def test_optimized_checks_effect_results_that_change_nothing(tmp_path: Path) -> None:
     from checker_support import run_compiled
 

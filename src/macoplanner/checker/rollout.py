@@ -133,7 +133,7 @@ def rollout(view: View, actions: list[Action], x0: list[Any],
                 hits: list[int] = []
                 base = ns
                 ns = p.fx(s, A, base, hits)
-                if hits and ns is not base:
+                if hits:  # every value written is checked, changed or not (docs)
                     env = view.envelope
                     for slot in hits:
                         lo, hi = env[slot]
@@ -185,11 +185,10 @@ def effects2(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tuple[A
             if new is base:
                 new = base.copy()
             new[slot] = v
-    if new is not base:
-        limits = view.limits
-        for slot in ops:
-            if slot in limits:
-                _limits(out, view, step, pre or s, slot, new[slot], what)
+    limits = view.limits  # every value written is checked, whether it changed or not
+    for slot in ops:
+        if slot in limits:
+            _limits(out, view, step, pre or s, slot, new[slot], what)
     return new
 
 
@@ -236,10 +235,9 @@ def effects3(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tuple[A
         cur = s[slot]
         v = UNKNOWN if (cur is UNKNOWN or d is UNKNOWN) else cur + d
         new = _write(new, base, slot, v, slot in unsure)
-    if new is not base:
-        for slot in (*assigned, *deltas):
-            if slot in view.limits:
-                _limits(out, view, step, pre or s, slot, new[slot], what)
+    for slot in (*assigned, *deltas):  # checked whether the value changed or not
+        if slot in view.limits:
+            _limits(out, view, step, pre or s, slot, new[slot], what)
     return new, frozenset((*assigned, *deltas))
 
 
