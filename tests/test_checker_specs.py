@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import pytest
-
 from checker_support import SHIPPED, rules_at, run, step
 
 
 def _needs(name: str) -> None:
-    if not (SHIPPED / f"{name}.maco").exists():
-        pytest.skip(f"specs/{name}.maco is not there yet")
+    assert (SHIPPED / f"{name}.maco").exists(), f"the shipped spec specs/{name}.maco is missing"
 
 
 def test_generator_off_with_load_on() -> None:
