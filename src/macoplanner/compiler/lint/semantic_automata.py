@@ -34,6 +34,14 @@ def search(dfas: Sequence[DFA], first: Any, rest: Any, goal: Goal,
 
     `first` constrains the first position, `rest` every later one. Components whose `mortal`
     flag is False are pruned at their dead state (default: all are)."""
+    # BDD conjunctions here go through dd directly: keep the cyclic GC out of them, as the
+    # engine does (see `bdd_backend.gc_paused`).
+    with bdd_backend.gc_paused():
+        return _search(dfas, first, rest, goal, mortal)
+
+
+def _search(dfas: Sequence[DFA], first: Any, rest: Any, goal: Goal,
+            mortal: Sequence[bool] | None) -> list[Any] | None:
     b = bdd_backend.guard_manager()
     keep_alive = [not m for m in mortal] if mortal is not None else [True] * len(dfas)
     start = tuple(d.initial for d in dfas)
