@@ -236,20 +236,9 @@ def diagram_guards(table: DDTable, ref: int) -> dict[int, Function]:
         if ref < 0:
             return {~ref: b.true}
         memo: dict[int, dict[int, Function]] = {}
-        # children before parents: an explicit stack (no recursive closure, so no reference
-        # cycle keeps BDDs alive past the pause)
-        stack = [ref]
-        while stack:
-            r = stack[-1]
-            if r in memo:
-                stack.pop()
-                continue
-            text, lo, hi = table.nodes[r]
-            pending = [c for c in (lo, hi) if c >= 0 and c not in memo]
-            if pending:
-                stack.extend(pending)
-                continue
-            stack.pop()
+        # children before parents, iteratively (no recursive closure, so no reference cycle
+        # keeps BDDs alive past the pause)
+        for r, text, lo, hi in table.postorder(ref, memo):
             x = bdd_backend.guard_var(text)
             got: dict[int, Function] = {}
             for t, g in (memo[lo] if lo >= 0 else {~lo: b.true}).items():

@@ -122,6 +122,24 @@ class DDTable:
                 stack.append(hi)
         return frozenset(out)
 
+    def postorder(self, ref: int, memo: Collection[int]) -> Iterator[tuple[int, str, int, int]]:
+        """Nodes below `ref` (>= 0) not yet in `memo`, children first, as `(ref, text, lo,
+        hi)`; the caller adds each to `memo` before taking the next. Iterative: diagrams are
+        shallow but wide."""
+        stack = [ref]
+        while stack:
+            x = stack[-1]
+            if x in memo:
+                stack.pop()
+                continue
+            text, lo, hi = self.nodes[x]
+            pending = [c for c in (lo, hi) if c >= 0 and c not in memo]
+            if pending:
+                stack.extend(pending)
+                continue
+            stack.pop()
+            yield x, text, lo, hi
+
     def relabel(self, src: DDTable, ref: int, leaf_map: Callable[[int], int],
                 memo: dict[int, int]) -> int:
         """Copy `ref` of `src` into self with leaves renamed (reducing where they merge)."""
@@ -129,19 +147,7 @@ class DDTable:
             return ~leaf_map(~ref)
         r = memo.get(ref)
         if r is None:
-            # iterative post-order: diagrams are shallow but wide
-            stack = [ref]
-            while stack:
-                x = stack[-1]
-                if x in memo:
-                    stack.pop()
-                    continue
-                text, lo, hi = src.nodes[x]
-                pending = [c for c in (lo, hi) if c >= 0 and c not in memo]
-                if pending:
-                    stack.extend(pending)
-                    continue
-                stack.pop()
+            for x, text, lo, hi in src.postorder(ref, memo):
                 nlo = ~leaf_map(~lo) if lo < 0 else memo[lo]
                 nhi = ~leaf_map(~hi) if hi < 0 else memo[hi]
                 memo[x] = self.mk(text, nlo, nhi)
