@@ -76,6 +76,19 @@ def test_unknown_device_and_bad_specs_are_usage_errors(tmp_path: Path,
     assert main(["fuzz", "--specs", str(bad)]) == 2
 
 
+def test_a_crash_in_both_verifiers_is_a_failure_not_an_agreement(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    from macoplanner.checker.fuzz_check import Outcome
+
+    c = Checks(device("generator"), compile_device(device("generator")))
+    crash = Outcome("crash", message="boom")
+    monkeypatch.setattr(c, "optimized", lambda _p: crash)
+    monkeypatch.setattr(c, "reference", lambda _p: (crash, None))
+    plan = {"device": "generator", "initial_state": {}, "steps": []}
+    fail, _, _ = c.differential(plan)
+    assert fail is not None and fail.check == "differential"
+
+
 def test_a_planted_bug_is_found_and_shrunk(monkeypatch: pytest.MonkeyPatch,
                                           tmp_path: Path,
                                           capsys: pytest.CaptureFixture[str]) -> None:

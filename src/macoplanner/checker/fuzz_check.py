@@ -64,6 +64,12 @@ class Failure:
     details: dict[str, Any] = field(default_factory=dict)
 
 
+
+def _disagree(opt: Outcome, ref: Outcome) -> bool:
+    """A failure of the differential check: different outcomes, or a crash on either side
+    (two verifiers crashing alike is still a bug, not an agreement)."""
+    return opt.kind == "crash" or ref.kind == "crash" or opt.signature() != ref.signature()
+
 class Checks:
     """Both verifiers of one device and the checks that compare them."""
 
@@ -110,11 +116,11 @@ class Checks:
     def differential(self, plan: Plan) -> tuple[Failure | None, Outcome, Any]:
         opt = self.optimized(plan)
         ref, detail = self.reference(plan)
-        if opt.signature() == ref.signature():
+        if not _disagree(opt, ref):
             return None, opt, detail
 
         def still(p: Plan) -> bool:
-            return self.optimized(p).signature() != self.reference(p)[0].signature()
+            return _disagree(self.optimized(p), self.reference(p)[0])
 
         msg = difference(opt, ref)
         return Failure("differential", msg, plan, still,
