@@ -42,6 +42,7 @@ demo: setup
 	$(BIN)/macoplanner check examples/generator_stop.json --specs specs/
 	@# the paper's example: OFF pressed under load is rejected (exit 1 is the expected answer)
 	$(BIN)/macoplanner check examples/generator_stop_with_load.json --specs specs/ || test $$? -eq 1
+	$(BIN)/macoplanner reach examples/generator_task.json --specs specs/
 
 test: setup
 	$(BIN)/ruff check src tests benchmarks

@@ -31,14 +31,9 @@ ROOT = Path(__file__).resolve().parent.parent
 REACH_TARGET_S = 5.0
 SOLVE_MEDIAN_TARGET_S = 1.0
 
-DEMO_TASKS = {
-    "generator": {"initial_state": {}, "goal": {"engine": "RUNNING", "load": "ON"}},
-    "engine": {"initial_state": {"temp_c": 60}, "goal": {"engine": "RUNNING", "load": "ON"}},
-    "motor_drive": {"initial_state": {},
-                    "goal": "running & direction == FWD & source == VFD & speed_hz == 30 Hz"},
-    "laser": {"initial_state": {"aiming_area_clear": True},
-              "goal": {"emission": "ON", "shutter": "OPEN"}},
-}
+# One demo task per device, shipped for users in examples/<device>_task.json.
+DEMO_TASKS = {f.name.removesuffix("_task.json"): json.loads(f.read_text(encoding="utf-8"))
+              for f in sorted((ROOT / "examples").glob("*_task.json"))}
 
 
 def _stats(xs: list[float]) -> dict[str, float]:
@@ -113,7 +108,7 @@ def bench_reach(specs: str) -> dict:
             if not (Path(specs) / f"{name}.maco").exists():
                 continue
             f = Path(tmp) / f"{name}.json"
-            f.write_text(json.dumps({"device": name, **task}), encoding="utf-8")
+            f.write_text(json.dumps(task), encoding="utf-8")
             cmd = [sys.executable, "-m", "macoplanner.cli", "reach", str(f), "--specs", specs,
                    "--format", "json"]
             subprocess.run(cmd, capture_output=True, check=False)  # warm the checker cache
