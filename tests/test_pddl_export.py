@@ -130,8 +130,7 @@ def test_any_plan_of_the_unified_planning_task_is_legal():
 def test_shipped_devices_export_and_parse(device, tmp_path, capsys):
     from macoplanner.compiler.pddl import up
 
-    if not (SPECS / f"{device}.maco").exists():
-        pytest.skip(f"no spec for {device}")
+    assert (SPECS / f"{device}.maco").exists(), f"the shipped spec {device} is missing"
     rc, summary = export(tmp_path, capsys, "--max-states", "60", folder=SPECS,
                          device=device)
     assert rc == 0 and summary["states"] <= 60

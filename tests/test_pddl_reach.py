@@ -246,8 +246,7 @@ def test_generated_diagnostic_subset_is_deterministic_and_all_reachable():
     ("engine", {}, {"estop": True}, True, [["estop_only_in_danger"]]),
 ], ids=["laser-outside-bare-model", "engine-rule"])
 def test_shipped_unreachable_tasks(device, init, goal, bare, blocking, tmp_path, capsys):
-    if not (SPECS / f"{device}.maco").exists():
-        pytest.skip(f"no spec for {device}")
+    assert (SPECS / f"{device}.maco").exists(), f"the shipped spec {device} is missing"
     rc, doc = reach_json(tmp_path, {"device": device, "initial_state": init, "goal": goal},
                          capsys)
     assert rc == 1

@@ -6,7 +6,6 @@ import functools
 import sys
 from pathlib import Path
 
-import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -25,8 +24,7 @@ def handle(name: str, folder: Path = SPECS):
 
 
 def shipped(name: str):
-    if not (SPECS / f"{name}.maco").exists():
-        pytest.skip(f"no spec for {name}")
+    assert (SPECS / f"{name}.maco").exists(), f"the shipped spec {name} is missing"
     return handle(name)
 
 
