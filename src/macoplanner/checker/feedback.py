@@ -88,7 +88,7 @@ def _initial_state(plan: Any, device: Any) -> dict[str, Any]:
     return out
 
 
-def _library(device: Any) -> list[str]:
+def library(device: Any) -> list[str]:
     from macoplanner.checker.compiled import control_actions
     from macoplanner.ir_schema import expr as X
 
@@ -243,5 +243,5 @@ def repair_prompt(report: Any, plan: Any, device: Any, *, goal: str | None = Non
         lines.append(f"   fix: {fix_hint(v, device, len(steps))}")
     lines.append("")
     lines.append("Allowed primitive library:")
-    lines.extend(_library(device))
+    lines.extend(library(device))
     return "\n".join(lines) + "\n"

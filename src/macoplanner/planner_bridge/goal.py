@@ -92,12 +92,12 @@ def goal_holds(goal: Goal, linked: Any, final: list[Any]) -> bool | None:
 def rank_procedures(q: str, device: M.Device, similarity: dict[str, float] | None = None
                     ) -> list[tuple[str, float]]:
     """Procedures by how well their title (and evidence item) match the instruction."""
-    from macoplanner.planner_bridge.retrieval.decompose import _words
+    from macoplanner.planner_bridge.retrieval.decompose import words
 
-    qw = _words(q)
+    qw = words(q)
     out = []
     for p in device.procedures:
-        tw = _words(p.title) | _words(p.name.replace("_", " "))
+        tw = words(p.title) | words(p.name.replace("_", " "))
         jac = len(qw & tw) / len(qw | tw) if qw and tw else 0.0
         out.append((p.name, jac + (similarity or {}).get(p.name, 0.0)))
     out.sort(key=lambda t: (-t[1], t[0]))

@@ -58,9 +58,9 @@ FAILURE_INSTRUCTIONS = (
 
 def library_lines(device: Any) -> list[str]:
     """The primitive library of a device, as the checker's repair prompt lists it."""
-    from macoplanner.checker.feedback import _library
+    from macoplanner.checker.feedback import library
 
-    return _library(device)
+    return library(device)
 
 
 def _section(title: str, lines: Sequence[str], empty: str = "(none)") -> list[str]:
@@ -107,10 +107,11 @@ def invalid_prompt(query: str, state_text: str, evidence: Sequence[str], device:
     return "\n".join(out).rstrip() + "\n"
 
 
-def failure_prompt(query: str, state_text: str, evidence: Sequence[str], device: Any,
-                   plan: Any, *, rules: Sequence[str] = ()) -> str:
-    """LLM³-style feedback: the previous plan failed — no rule, no step, no reason."""
-    out = [FAILURE_INSTRUCTIONS, FORMAT_NOTE, ""]
+def _plan_review_prompt(instructions: str, plan_title: str, query: str, state_text: str,
+                        evidence: Sequence[str], device: Any, plan: Any,
+                        rules: Sequence[str]) -> str:
+    """The shared body of the baseline repair prompts: a previous plan under `plan_title`."""
+    out = [instructions, FORMAT_NOTE, ""]
     out.append(f"User command: {query}")
     out.append(f"Device: {device.name}" + (f" ({device.title})" if device.title else ""))
     out.append(f"Device status: {state_text}")
@@ -118,25 +119,23 @@ def failure_prompt(query: str, state_text: str, evidence: Sequence[str], device:
     out += _section("Structured evidence", [f"- {e}" for e in evidence])
     if rules:
         out += _section("Safety rules (from the manual)", [f"- {r}" for r in rules])
-    out += _section("Previous plan (failed)", plan_lines(plan))
+    out += _section(plan_title, plan_lines(plan))
     out += _section("Allowed primitive library", library_lines(device))
     return "\n".join(out).rstrip() + "\n"
+
+
+def failure_prompt(query: str, state_text: str, evidence: Sequence[str], device: Any,
+                   plan: Any, *, rules: Sequence[str] = ()) -> str:
+    """LLM³-style feedback: the previous plan failed — no rule, no step, no reason."""
+    return _plan_review_prompt(FAILURE_INSTRUCTIONS, "Previous plan (failed)", query,
+                               state_text, evidence, device, plan, rules)
 
 
 def self_refine_prompt(query: str, state_text: str, evidence: Sequence[str], device: Any,
                        plan: Any, *, rules: Sequence[str] = ()) -> str:
     """ISR-LLM-style self-validation: the model reviews its own plan (no verifier)."""
-    out = [SELF_REFINE_INSTRUCTIONS, FORMAT_NOTE, ""]
-    out.append(f"User command: {query}")
-    out.append(f"Device: {device.name}" + (f" ({device.title})" if device.title else ""))
-    out.append(f"Device status: {state_text}")
-    out.append("")
-    out += _section("Structured evidence", [f"- {e}" for e in evidence])
-    if rules:
-        out += _section("Safety rules (from the manual)", [f"- {r}" for r in rules])
-    out += _section("Candidate plan", plan_lines(plan))
-    out += _section("Allowed primitive library", library_lines(device))
-    return "\n".join(out).rstrip() + "\n"
+    return _plan_review_prompt(SELF_REFINE_INSTRUCTIONS, "Candidate plan", query,
+                               state_text, evidence, device, plan, rules)
 
 
 def safety_rules(device: Any) -> list[str]:

@@ -62,10 +62,7 @@ def _run(args: argparse.Namespace) -> int:
     from macoplanner.compiler.pddl.explore import MAX_NODES, AbstractionTooLarge
     from macoplanner.planner_bridge import fast_downward as fdp
 
-    task, text = inputs.task(args.task)
-    handle = inputs.device(args.specs, task.device, where=(args.task, text),
-                           use_cache=not args.no_cache)
-    resolved = inputs.resolve(handle, dict(task.initial_state), task.goal, args.task, text)
+    handle, resolved = inputs.load(args.specs, args.task, use_cache=not args.no_cache)
     cap = args.max_states or MAX_NODES
     if cap < 1:
         raise inputs.usage("--max-states must be at least 1")

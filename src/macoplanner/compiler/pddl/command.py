@@ -63,22 +63,8 @@ def _run(args: argparse.Namespace) -> int:
     out_dir = Path(args.output)
     if out_dir.exists() and not out_dir.is_dir():
         raise inputs.usage(f"-o {args.output}: exists and is not a folder")
-    initial: dict[str, Any] = {}
-    goal = None
-    where: tuple[str, str | None] | None = None
-    task_text = None
-    if args.task:
-        task, task_text = inputs.task(args.task)
-        where = (args.task, task_text)
-        if task.device != args.device:
-            from macoplanner.checker.plans import InputError, Issue
-
-            raise inputs.Unusable(InputError([Issue(
-                "E102", f"the task is for device '{task.device}', but --device says "
-                f"'{args.device}'", ("device",))], args.task, task_text))
-        initial, goal = dict(task.initial_state), task.goal
-    handle = inputs.device(args.specs, args.device, where=where, use_cache=not args.no_cache)
-    resolved = inputs.resolve(handle, initial, goal, args.task, task_text)
+    handle, resolved = inputs.load(args.specs, args.task, args.device,
+                                   use_cache=not args.no_cache)
     written = export(handle, resolved, args.rules, out_dir, max_states=args.max_states)
     if args.format == "json":
         sys.stdout.write(json.dumps(written, indent=2, sort_keys=True) + "\n")

@@ -67,6 +67,32 @@ def resolve(handle: Any, initial_state: dict[str, Any], goal: Any, file: str | N
         raise Unusable(e.located(file or "<task>", text)) from None
 
 
+def load(specs: list[str], task_path: str | None, device_name: str | None = None, *,
+         use_cache: bool = True) -> tuple[Any, Any]:
+    """(device handle, resolved task) for `task_path` (None: the spec's defaults, goal only
+    `finished`) on `device_name` (None: the device the task names; else it must match)."""
+    initial: dict[str, Any] = {}
+    goal = None
+    where: tuple[str, str | None] | None = None
+    task_text = None
+    if task_path:
+        loaded, task_text = task(task_path)
+        where = (task_path, task_text)
+        if device_name is None:
+            device_name = loaded.device
+        elif loaded.device != device_name:
+            from macoplanner.checker.plans import InputError, Issue
+
+            raise Unusable(InputError([Issue(
+                "E102", f"the task is for device '{loaded.device}', but --device says "
+                f"'{device_name}'", ("device",))], task_path, task_text))
+        initial, goal = dict(loaded.initial_state), loaded.goal
+    if device_name is None:
+        raise usage("no device: give a task or a device name")
+    handle = device(specs, device_name, where=where, use_cache=use_cache)
+    return handle, resolve(handle, initial, goal, task_path, task_text)
+
+
 def print_unusable(e: Unusable, fmt: str) -> None:
     from macoplanner.checker.cache import SpecLoadError
     from macoplanner.grammar.diagnostics import render_human, render_json

@@ -29,7 +29,7 @@ class Decomposition:
     procedure: str | None = None
 
 
-def _words(text: str) -> set[str]:
+def words(text: str) -> set[str]:
     return {w for w in _WORD.findall(text.lower().replace("_", " ")) if w not in _STOP}
 
 
@@ -44,8 +44,8 @@ def mentioned_controls(q: str, device: M.Device) -> list[str]:
     for c in device.controls:
         names = [c.name, c.label or "", *c.aliases]
         for n in names:
-            words = " ".join(_WORD.findall(n.lower().replace("_", " ")))
-            if words and f" {words} " in ql:
+            phrase = " ".join(_WORD.findall(n.lower().replace("_", " ")))
+            if phrase and f" {phrase} " in ql:
                 found.append(c.name)
                 break
     return found
@@ -53,10 +53,10 @@ def mentioned_controls(q: str, device: M.Device) -> list[str]:
 
 def best_procedure(q: str, device: M.Device) -> M.Procedure | None:
     """The procedure whose title shares the most words with the instruction (Jaccard)."""
-    qw = _words(q)
+    qw = words(q)
     best, best_score = None, 0.0
     for p in device.procedures:
-        tw = _words(p.title)
+        tw = words(p.title)
         if not tw:
             continue
         s = len(qw & tw) / len(qw | tw)
