@@ -47,7 +47,9 @@ demo: setup
 test: setup
 	$(BIN)/ruff check src tests benchmarks
 	@# pytest exits 5 when it collected no test: that is a failure, never a silent success.
-	HYPOTHESIS_PROFILE=$${HYPOTHESIS_PROFILE:-ci} $(BIN)/python -m pytest -q -p no:cacheprovider; \
+	@# One worker per core (`-n auto`); worksteal evens out the long hypothesis properties.
+	HYPOTHESIS_PROFILE=$${HYPOTHESIS_PROFILE:-ci} $(BIN)/python -m pytest -q -p no:cacheprovider \
+	  -n auto --dist worksteal; \
 	rc=$$?; if [ $$rc -eq 5 ]; then echo "pytest ran no test" >&2; exit 1; fi; exit $$rc
 
 lint: setup

@@ -278,10 +278,11 @@ def test_reference_turns_a_unitless_rotation(tmp_path: Path) -> None:
     assert res.accepted and res.states[-1] == {"DIAL": "LOW"}
 
 
-@pytest.mark.xfail(strict=True, reason="plans.normalize_one treats a number as an angle only "
-                   "when the rotation range has a unit")
 def test_optimized_turns_a_unitless_rotation(tmp_path: Path) -> None:
+    """Found by fuzz: the checker used to refuse the number unless the range had a unit."""
     from checker_support import compile_text, run_compiled
 
     cd = compile_text(tmp_path, TURN)
-    assert run_compiled(cd, TURN_PLAN).accepted
+    res = run_compiled(cd, TURN_PLAN)
+    dial = cd.symbols.controls["DIAL"].slot
+    assert res.accepted and dial is not None and res.rollout.final[dial] == "LOW"

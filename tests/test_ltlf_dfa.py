@@ -11,7 +11,7 @@ import itertools
 from collections import deque
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from macoplanner.compiler.ltlf import ast
@@ -78,14 +78,7 @@ def _brute_earliest(d: DFA, trace: list[frozenset[str]], accepted: bool) -> int 
 
 # ------------------------------------------------------------------ against the reference
 
-# Example budgets: the main properties run the profile's full count (10,000 under "ci");
-# the ones that enumerate many traces or products per example run a stated fraction so that
-# the whole LTLf suite stays within its time budget.
-_N = settings().max_examples
-
-
-def _fraction(k: int) -> settings:
-    return settings(max_examples=max(100, _N // k))
+# Every property runs the profile's example count (10,000 under "ci").
 
 
 @given(formulas(), st.lists(traces(), min_size=1, max_size=3), st.sampled_from(ATOMS))
@@ -136,9 +129,7 @@ def _extensions(max_len: int):
         yield from itertools.product(_SMALL_LETTERS, repeat=n)
 
 
-# about 80 reference evaluations per example: a fifth of the profile's examples
 @given(formulas(max_depth=4, atoms=SMALL), traces(SMALL, max_size=4))
-@_fraction(5)
 def test_doomed_prefixes_and_shortest_witness_by_enumeration(f: Formula, t: list) -> None:
     """A prefix is doomed iff no extension is accepted: the reference decides extensions up
     to length 2, and the DFA's shortest accepting extension says when that is conclusive.
@@ -178,9 +169,7 @@ def _shortest_extension(d: DFA, s: int) -> int | None:
     return None
 
 
-# guard BDDs are built and combined per state: a tenth of the profile's examples
 @given(formulas(max_depth=5))
-@_fraction(10)
 def test_guards_partition_the_letters(f: Formula) -> None:
     d = compile_dfa(f)
     for s in range(d.num_states):
@@ -226,22 +215,19 @@ EQUIVALENCES = [
 ]
 
 
-# every identity gets 1/25 of the profile's examples: 10,000 in all under "ci"
-@pytest.mark.parametrize(("name", "build"), EQUIVALENCES, ids=[e[0] for e in EQUIVALENCES])
 @given(p=phi, q=psi)
-@_fraction(len(EQUIVALENCES))
-def test_known_equivalences_give_identical_minimal_dfas(name: str, build, p: Formula,
-                                                        q: Formula) -> None:
-    f, g = build(p, q)
-    df, dg = compile_dfa(f), compile_dfa(g)
-    assert df.num_states == dg.num_states
-    assert df.structure() == dg.structure()
-    assert equivalent(df, dg)
+def test_known_equivalences_give_identical_minimal_dfas(p: Formula, q: Formula) -> None:
+    """Each example checks every identity, so each one holds on the profile's full count of
+    (p, q) pairs; drawing once for all 25 keeps that affordable."""
+    for name, build in EQUIVALENCES:
+        f, g = build(p, q)
+        df, dg = compile_dfa(f), compile_dfa(g)
+        assert df.num_states == dg.num_states, name
+        assert df.structure() == dg.structure(), name
+        assert equivalent(df, dg), name
 
 
-# five automata per example (both products are minimized): half the profile's examples
 @given(formulas(max_depth=4), formulas(max_depth=4), traces())
-@_fraction(2)
 def test_pairs_equivalence_inclusion_products(f: Formula, g: Formula, t: list) -> None:
     df, dg = compile_dfa(f), compile_dfa(g)
     # equivalence: a distinguishing trace exists iff the canonical DFAs differ
@@ -264,10 +250,8 @@ def test_pairs_equivalence_inclusion_products(f: Formula, g: Formula, t: list) -
     assert df.includes(conj) and dg.includes(conj) and disj.includes(df)
 
 
-# up to six automata, their conjunction and a product search per example: a tenth
 @given(st.lists(formulas(max_depth=4), min_size=1, max_size=6),
        st.lists(traces(), min_size=1, max_size=3))
-@_fraction(10)
 def test_lazy_product_and_runner_agree_with_reference(fs: list[Formula], ts: list) -> None:
     dfas = [compile_dfa(f) for f in fs]
     conj = product(dfas, "and")

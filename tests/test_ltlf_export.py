@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import re
 
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 from macoplanner.compiler.ltlf import export
@@ -18,7 +18,6 @@ from test_ltlf_strategies import formulas, letters
 
 # builds guard BDDs, ISOP covers and re-parses every guard: a tenth of the profile's examples
 @given(formulas(max_depth=4), letters())
-@settings(max_examples=max(100, settings().max_examples // 10))
 def test_json_guards_reparse_and_select_the_right_successor(f: Formula, letter) -> None:
     d = compile_dfa(f)
     doc = json.loads(export.to_json(d))

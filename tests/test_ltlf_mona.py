@@ -19,16 +19,15 @@ pytest.importorskip("ltlf2dfa", reason="ltlf2dfa (extra `ltl-ref`) is not instal
 needs_mona = pytest.mark.skipif(not mona.available(),
                                 reason="the `mona` binary is not installed (make test installs it)")
 
-# Each MONA example spawns a process (~3 ms), and flloat evaluates without memoisation, so these
-# properties run at most 300 examples even under the "ci" profile (10,000 elsewhere).
-_FEW = settings(max_examples=min(300, settings().max_examples),
-                suppress_health_check=[HealthCheck.too_slow])
+# Each MONA example spawns a process (~5 ms), and flloat evaluates without memoisation: slower
+# than hypothesis expects, but they too run the profile's full count (10,000 under "ci").
+_SLOW = settings(suppress_health_check=[HealthCheck.too_slow])
 
 future = formulas(max_depth=4, past=False)
 
 
 @needs_mona
-@_FEW
+@_SLOW
 @given(future, st.lists(traces(max_size=8), min_size=1, max_size=5))
 def test_mona_agrees_on_acceptance_dead_states_and_size(f: Formula, ts: list) -> None:
     ours = compile_dfa(f)
@@ -76,7 +75,7 @@ def _flloat(f: Formula):
     return _flloat_parser()(mona.to_ltlf2dfa(f, names)), names
 
 
-@_FEW
+@_SLOW
 @given(future, st.lists(traces(max_size=6), min_size=1, max_size=4))
 def test_flloat_truth_agrees(f: Formula, ts: list) -> None:
     pytest.importorskip("flloat")

@@ -6,7 +6,10 @@ pytest puts this directory on sys.path.
 
 from __future__ import annotations
 
-from hypothesis import given, settings
+from collections.abc import Callable
+
+import pytest
+from hypothesis import find, given, settings
 from hypothesis import strategies as st
 
 from macoplanner.compiler.ltlf import ast
@@ -21,10 +24,21 @@ PAST_BINARY = (ast.Since,)
 BOOL_BINARY = (ast.And, ast.Or, ast.Implies, ast.Iff)
 
 
+# Formulas are decoded from one drawn byte string, in prefix order: one byte per node picks its
+# kind and operator. One choice per formula instead of two strategy draws per node makes
+# generation about four times cheaper, which is what lets every LTLf property run the profile's
+# full 10,000 examples in CI. The mapping is monotone (smaller byte = leaf, then unary, then
+# binary; byte 0 = the first atom), so the shrinker, which lowers and zeroes bytes, still shrinks
+# a failure to a small formula.
+_LEAF, _UNARY = 72, 144       # byte < 72: leaf (28%), < 144: unary (28%), else binary (44%)
+_ROOT_LEAF = 9                # the root is rarely a bare leaf (3.5%): those examples teach little
+
+
 def formulas(max_depth: int = 6, atoms: tuple[str, ...] = ATOMS, past: bool = True,
              future: bool = True, weak_until: bool = True,
              leaves: st.SearchStrategy[Formula] | None = None) -> st.SearchStrategy[Formula]:
-    """Formulas of nesting depth <= max_depth over `atoms` (plus true/false)."""
+    """Formulas of nesting depth <= max_depth over `atoms` (plus true/false), or over drawn
+    `leaves` when given."""
     unary: tuple[type, ...] = (ast.Not,)
     binary: tuple[type, ...] = BOOL_BINARY
     if future:
@@ -33,30 +47,56 @@ def formulas(max_depth: int = 6, atoms: tuple[str, ...] = ATOMS, past: bool = Tr
     if past:
         unary += PAST_UNARY
         binary += PAST_BINARY
+    shape = st.binary(min_size=2 ** (max_depth + 1) - 1, max_size=2 ** (max_depth + 1) - 1)
     if leaves is None:
-        leaves = st.one_of(st.sampled_from(atoms).map(ast.Atom),
-                           st.sampled_from((ast.Top(), ast.Bottom())))
-    level = leaves
-    for _ in range(max_depth):
-        sub = level
-        level = st.one_of(
-            leaves,
-            st.builds(lambda op, a: op(a), st.sampled_from(unary), sub),
-            st.builds(lambda op, a, b: op(a, b), st.sampled_from(binary), sub, sub),
-        )
-    return level
+        table = [ast.Atom(a) for a in atoms] + [ast.Top(), ast.Bottom()]
+        return shape.map(lambda data: _decode(data, max_depth, unary, binary,
+                                              lambda b: table[b % len(table)]))
+    drawn = leaves
+
+    @st.composite
+    def with_leaves(draw: st.DrawFn) -> Formula:
+        return _decode(draw(shape), max_depth, unary, binary, lambda _b: draw(drawn))
+
+    return with_leaves()
+
+
+def _decode(data: bytes, max_depth: int, unary: tuple[type, ...], binary: tuple[type, ...],
+            leaf: Callable[[int], Formula]) -> Formula:
+    pos = 0
+
+    def node(depth: int) -> Formula:
+        nonlocal pos
+        b = data[pos]  # a full tree of max_depth fits: never out of range
+        pos += 1
+        if depth == 0 or b < (_ROOT_LEAF if depth == max_depth else _LEAF):
+            return leaf(b)
+        if b < _UNARY:
+            return unary[b % len(unary)](node(depth - 1))
+        op = binary[b % len(binary)]
+        left = node(depth - 1)
+        return op(left, node(depth - 1))
+
+    return node(max_depth)
 
 
 def letters(atoms: tuple[str, ...] = ATOMS) -> st.SearchStrategy[frozenset[str]]:
     """Subsets of `atoms`, drawn as one bit mask (much cheaper than a set strategy)."""
-    subsets = [frozenset(a for i, a in enumerate(atoms) if m >> i & 1)
-               for m in range(1 << len(atoms))]
+    subsets = _subsets(atoms)
     return st.integers(0, len(subsets) - 1).map(subsets.__getitem__)
+
+
+def _subsets(atoms: tuple[str, ...]) -> list[frozenset[str]]:
+    return [frozenset(a for i, a in enumerate(atoms) if m >> i & 1)
+            for m in range(1 << len(atoms))]
 
 
 def traces(atoms: tuple[str, ...] = ATOMS, min_size: int = 1,
            max_size: int = 12) -> st.SearchStrategy[list[frozenset[str]]]:
-    return st.lists(letters(atoms), min_size=min_size, max_size=max_size)
+    """Traces drawn as one byte string, a letter per byte (its low bits are the atom mask)."""
+    subsets = _subsets(atoms)
+    return st.binary(min_size=min_size, max_size=max_size).map(
+        lambda data: [subsets[b % len(subsets)] for b in data])
 
 
 # Atoms with the richer shapes of the concrete syntax, for parser round trips.
@@ -82,3 +122,15 @@ def test_strategies_generate_formulas_and_nonempty_traces(f: Formula, t: list) -
     assert ast.depth(f) <= 6
     assert 1 <= len(t) <= 12
     assert ast.atoms(f) <= set(ATOMS)
+
+
+@pytest.mark.parametrize("op", (ast.Not, *FUTURE_UNARY, *PAST_UNARY, *BOOL_BINARY, *FUTURE_BINARY,
+                                *PAST_BINARY, ast.Top, ast.Bottom), ids=lambda op: op.__name__)
+def test_every_operator_is_generated(op: type) -> None:
+    find(formulas(), lambda f: any(isinstance(g, op) for g in ast.subformulas(f)))
+
+
+def test_full_depth_is_generated_and_zero_bytes_shrink_to_the_first_atom() -> None:
+    find(formulas(), lambda f: ast.depth(f) == 6)
+    assert find(formulas(), lambda f: True) == ast.Atom("a")
+    assert find(traces(), lambda t: True) == [frozenset()]

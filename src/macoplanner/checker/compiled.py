@@ -266,7 +266,8 @@ class _Compiler:
                 c.name, c.kind, slot, tuple(c.positions), c.unit,
                 tuple(c.range) if c.range else None, c.readonly, None, None,
                 shows=c.shows is not None, actions=control_actions(c),
-                rot_unit=c.geometry.rotation_unit if c.geometry.rotation is not None else None)
+                rot_unit=c.geometry.rotation_unit if c.geometry.rotation is not None else None,
+                rotatable=c.geometry.rotation is not None)
         params: dict[str, tuple[float, str | None]] = {}
         targets: dict[str, int] = {}
         for p in d.parameters:

@@ -127,7 +127,7 @@ class Generator:
     def _angles(self, c: Any) -> list[float]:
         """Angles turned on a positional control with a `rotation` range (no setting)."""
         ir = next((x for x in self.device.controls if x.name == c.name), None)
-        if ir is None or ir.geometry.rotation is None or c.rot_unit is None:
+        if ir is None or ir.geometry.rotation is None:
             return []
         lo, hi = ir.geometry.rotation
         return sorted({float(lo), float(hi), (lo + hi) / 2.0})

@@ -215,10 +215,10 @@ def normalize_one(linked: LinkedDevice, prim: str, target: str | None, value: An
         return Action("press", target)
     vpath = (*path, "value")
     positions = c.positions or (sym.slots[c.slot].values if c.slot is not None else ())
-    # an angle turned on a positional control that also has a rotation range (lint allows
-    # rotate there): no setting changes, patterns may still match the angle
+    # an angle turned on a positional control that also has a rotation range, with or without
+    # a unit (lint allows rotate there): no setting changes, patterns may still match the angle
     numeric = not isinstance(value, str) or _number(value) is not None
-    turned = prim == "rotate" and c.rot_unit is not None and numeric and bool(positions)
+    turned = prim == "rotate" and c.rotatable and numeric and bool(positions)
     if (prim == "toggle" or positions) and not turned:
         if unit is not None:
             raise InputError([Issue("E105", f"{target} takes a position, so no unit",

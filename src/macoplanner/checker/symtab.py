@@ -40,6 +40,7 @@ class ControlInfo:
     shows: bool = False  # a display: the slot is the shown variable (read-only)
     actions: frozenset[str] = frozenset()  # primitives that apply to it (besides move_to)
     rot_unit: str | None = None  # unit of a rotation without a setting (twisting an e-stop)
+    rotatable: bool = False  # declares a `rotation` range: a number rotated on it is an angle
 
     def value_unit(self, slots: tuple[SlotInfo, ...]) -> str | None:
         """The unit a rotate value is normalized to: a numeric setting's, else the
