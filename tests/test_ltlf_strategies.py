@@ -28,10 +28,12 @@ BOOL_BINARY = (ast.And, ast.Or, ast.Implies, ast.Iff)
 # kind and operator. One choice per formula instead of two strategy draws per node makes
 # generation about four times cheaper, which is what lets every LTLf property run the profile's
 # full 10,000 examples in CI. The mapping is monotone (smaller byte = leaf, then unary, then
-# binary; byte 0 = the first atom), so the shrinker, which lowers and zeroes bytes, still shrinks
-# a failure to a small formula.
+# binary), and a zero byte is no node at all, so the shrinker, which lowers and zeroes bytes,
+# can both cut a subtree to a leaf and splice a node out: failures shrink as far as with
+# per-node strategies (e.g. to `a W b` or `X(a S a)`).
 _LEAF, _UNARY = 72, 144       # byte < 72: leaf (28%), < 144: unary (28%), else binary (44%)
 _ROOT_LEAF = 9                # the root is rarely a bare leaf (3.5%): those examples teach little
+_SKIP = 0                     # no node: lets the shrinker remove a node, keeping what follows
 
 
 def formulas(max_depth: int = 6, atoms: tuple[str, ...] = ATOMS, past: bool = True,
@@ -67,10 +69,14 @@ def _decode(data: bytes, max_depth: int, unary: tuple[type, ...], binary: tuple[
 
     def node(depth: int) -> Formula:
         nonlocal pos
-        b = data[pos]  # a full tree of max_depth fits: never out of range
+        while pos < len(data) and data[pos] == _SKIP:  # a zeroed byte splices its node out
+            pos += 1
+        if pos == len(data):
+            return leaf(0)
+        b = data[pos]
         pos += 1
         if depth == 0 or b < (_ROOT_LEAF if depth == max_depth else _LEAF):
-            return leaf(b)
+            return leaf(b - 1)  # byte 1 is the first atom
         if b < _UNARY:
             return unary[b % len(unary)](node(depth - 1))
         op = binary[b % len(binary)]
