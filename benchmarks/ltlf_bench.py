@@ -12,8 +12,12 @@ exponential and slow), under a per-call time budget.
 Then trace-checking throughput: positions per second of a precompiled DFA (cached steps),
 of `ProductRunner` over the separate rules, and of the reference evaluator.
 
-`bench_rule_sets(formula_lists)` benchmarks arbitrary rule sets (e.g. the device specs'):
-each list is compiled rule by rule and as one conjunction, and compared with MONA.
+Then the shipped device specs' rule sets (`--specs DIR`, default `specs/`): per device, the
+conjunction of its future-only rules against MONA, and the conjunction of all its rules (past
+operators included, which MONA's LTLf encoding lacks) on our side only; `separate s` is the time
+to compile the rules one by one, which is what the checker does.
+
+`bench_rule_sets(formula_lists)` benchmarks arbitrary rule sets the same way.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ import statistics
 import sys
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 from macoplanner.compiler.ltlf import dfa as dfa_mod
@@ -35,6 +40,8 @@ from macoplanner.compiler.ltlf.dfa import compile_dfa
 from macoplanner.compiler.ltlf.parser import parse_formula
 from macoplanner.compiler.ltlf.product import ProductRunner
 from macoplanner.compiler.ltlf.reference import holds
+
+SPECS = Path(__file__).resolve().parent.parent / "specs"
 
 
 def inv(n: int) -> str:
@@ -203,6 +210,29 @@ def bench_rule_sets(formula_lists: Sequence[Sequence[str]], *, use_flloat: bool 
     return rows
 
 
+def bench_devices(specs: Path, *, use_flloat: bool = False,
+                  flloat_budget: int = 10) -> list[dict[str, Any]]:
+    """The rule sets of the device specs under `specs`: future-only rules against MONA, then
+    all rules (ours only where some use past operators)."""
+    from macoplanner.grammar.loader import load_spec
+
+    rows = []
+    loaded = load_spec(sorted(specs.glob("*.maco")))
+    for d in loaded.spec.devices:
+        texts = [r.formula for r in d.rules]
+        future = [t for t in texts if not has_past(parse_formula(t))]
+        sets = [(f"spec {d.name} future", future)]
+        if len(future) < len(texts):
+            sets.append((f"spec {d.name} all", texts))
+        for name, rules in sets:
+            if rules:
+                rows += bench_rule_sets([rules], use_flloat=use_flloat,
+                                        flloat_budget=flloat_budget, name=name)
+    for r in rows:
+        r["family"] = r["family"].rsplit(" ", 1)[0]  # one set per name: drop its index
+    return rows
+
+
 def bench_throughput(n_traces: int = 2000, length: int = 50, seed: int = 7) -> dict[str, float]:
     """Positions per second: precompiled DFA, ProductRunner over the 4 rules, reference.
 
@@ -256,6 +286,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="small n only")
     ap.add_argument("--no-flloat", action="store_true", help="skip flloat")
     ap.add_argument("--flloat-budget", type=int, default=20, help="seconds per flloat call")
+    ap.add_argument("--specs", type=Path, default=SPECS, metavar="DIR",
+                    help="device specs whose rule sets are benchmarked (default: specs/)")
     ap.add_argument("--json", metavar="OUT", help="also write the results as JSON")
     args = ap.parse_args(argv)
     if not mona.available():
@@ -269,6 +301,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             use_flloat = False
     rows = bench_families(args.quick, use_flloat, args.flloat_budget)
     print_table(rows)
+    devices = bench_devices(args.specs, use_flloat=use_flloat, flloat_budget=args.flloat_budget)
+    print()
+    print("device rule sets, n = number of rules, conjoined:")
+    print_table(devices)
+    for r in devices:
+        print(f"  {r['family']}: {r['n']} rules compiled one by one in {r['separate_s']:.4f} s")
     thr = bench_throughput(n_traces=500 if args.quick else 2000)
     print()
     print("trace checking, G(p_i -> X q_i) for 4 rules, traces of 50 positions:")
@@ -278,7 +316,7 @@ def main(argv: Sequence[str] | None = None) -> int:
           "positions/s")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump({"families": rows, "throughput": thr}, fh, indent=2)
+            json.dump({"families": rows, "devices": devices, "throughput": thr}, fh, indent=2)
     return 0
 
 

@@ -1,0 +1,43 @@
+"""The LTLf benchmark's own figures: sizes against MONA on the families and the shipped specs'
+rule sets (times are printed by the script, never asserted)."""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+from macoplanner.compiler.ltlf import mona
+
+ROOT = Path(__file__).resolve().parent.parent
+pytest.importorskip("ltlf2dfa", reason="ltlf2dfa (extra `ltl-ref`) is not installed")
+pytestmark = pytest.mark.skipif(not mona.available(), reason="the `mona` binary is not installed")
+
+
+def _bench():
+    spec = importlib.util.spec_from_file_location("ltlf_bench", ROOT / "benchmarks/ltlf_bench.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_every_shipped_device_is_benchmarked_and_never_larger_than_mona() -> None:
+    rows = _bench().bench_devices(ROOT / "specs")
+    futures = {r["family"] for r in rows if r["family"].endswith(" future")}
+    assert futures == {f"spec {d} future" for d in ("engine", "generator", "laser", "motor_drive")}
+    for r in rows:
+        assert r["n"] >= 1 and r["ours_states"] >= 1 and r["separate_s"] >= 0
+        if r["family"].endswith(" future"):
+            assert "mona_error" not in r, r
+            assert r["ours_states"] <= r["mona_states"], r
+        else:
+            assert r["mona_error"] == "past operators"
+
+
+def test_the_families_match_mona_state_for_state() -> None:
+    rows = _bench().bench_families(quick=True, use_flloat=False, flloat_budget=1)
+    assert rows
+    for r in rows:
+        assert r["ours_states"] <= r["mona_states"] <= r["ours_states"] + 1, r
