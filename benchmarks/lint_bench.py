@@ -7,7 +7,8 @@ every item citing a generated manual with a quote) totalling `--lines` lines, th
 - in-process `lint` of the folder (load + static checks + rendering), median of `--runs` runs
   after one warm-up, with the load/check split;
 - a cold `macoplanner lint FOLDER` in a fresh interpreter (what a CI job pays);
-- the cold start of `macoplanner lint --help` against `python -c pass`, as ratio and difference.
+- the cold start of `macoplanner lint --help` against `python -c pass`, as ratio and difference;
+- in-process `lint` of the shipped specs (`specs/`, semantic checks included).
 
 Target (issue): at most 2 s for 5,000 lines. `--check` exits 1 when the target is missed.
 """
@@ -28,6 +29,7 @@ import time
 from pathlib import Path
 
 TARGET_S_PER_5000 = 2.0
+SHIPPED = Path(__file__).resolve().parent.parent / "specs"
 
 
 # ------------------------------------------------------------------ spec generation
@@ -226,6 +228,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"generated spec is not lint-clean (exit {first['rc']})", file=sys.stderr)
             return 2
         runs = [lint_in_process(folder) for _ in range(args.runs)]
+        shipped = statistics.median(lint_in_process(SHIPPED)["wall"] for _ in range(args.runs))
         med = {k: statistics.median(r[k] for r in runs) for k in ("wall", "cpu", "load",
                                                                  "check")}
         py = [sys.executable]
@@ -240,6 +243,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"lint in-process, median of {args.runs}: {med['wall']:.3f} s wall "
           f"({med['cpu']:.3f} s CPU) = {per_k:.3f} s per 1,000 lines; "
           f"load (parse + IR) {med['load']:.3f} s, static checks {med['check']:.3f} s")
+    print(f"lint in-process of the shipped specs ({SHIPPED.name}/), median: {shipped:.3f} s wall")
     print(f"lint cold CLI (fresh interpreter), median: {cold_lint[0]:.3f} s wall "
           f"({cold_lint[1]:.3f} s CPU)")
     print(f"cold start: `lint --help` {help_s[0] * 1000:.0f} ms vs `python -c pass` "

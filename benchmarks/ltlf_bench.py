@@ -18,6 +18,10 @@ operators included, which MONA's LTLf encoding lacks) on our side only; `separat
 to compile the rules one by one, which is what the checker does.
 
 `bench_rule_sets(formula_lists)` benchmarks arbitrary rule sets the same way.
+
+Targets (issue 4): our DFAs are never larger than MONA's; the invariant conjunctions up to
+n = 8 translate within 3x of MONA's time; 4 conjoined invariants translate in < 0.1 s.
+`--check` exits 1 when a target is missed.
 """
 
 from __future__ import annotations
@@ -281,6 +285,37 @@ def bench_throughput(n_traces: int = 2000, length: int = 50, seed: int = 7) -> d
             "reference_positions_per_s": ref_rate}
 
 
+def bench_parsing(n: int = 2000) -> float:
+    """Formulas parsed per second (rule-sized texts with rich atoms, each text new)."""
+    texts = [f"G(press(B{i}) -> load == OFF & X (a{i} U temp_c <= {i} degC))" for i in range(n)]
+    t = time.perf_counter()
+    for text in texts:
+        parse_formula(text)
+    return n / (time.perf_counter() - t)
+
+
+def targets(rows: Sequence[dict[str, Any]]) -> list[tuple[str, str, str]]:
+    """(target, "met" | "MISSED" | "not measured", evidence) for the issue's three targets."""
+    def status(measured: bool, ok: bool) -> str:
+        return "not measured" if not measured else "met" if ok else "MISSED"
+
+    compared = [r for r in rows if "mona_states" in r]
+    larger = [f"{r['family']} n={r['n']}" for r in compared
+              if r["ours_states"] > r["mona_states"]]
+    invariants = [r for r in compared if r["family"].startswith("invariants")]
+    worst = max((r["ratio"] for r in invariants), default=float("inf"))
+    top = max((r["n"] for r in invariants), default=0)
+    four = [r["ours_s"] for r in rows if r["family"].startswith("invariants") and r["n"] == 4]
+    return [
+        ("never larger than MONA's minimal DFA", status(bool(compared), not larger),
+         f"{len(compared)} rows compared" + (f"; larger: {', '.join(larger)}" if larger else "")),
+        ("invariants up to n = 8 within 3x MONA's time", status(top >= 8, worst <= 3.0),
+         f"worst ratio {worst:.2f}, n up to {top}"),
+        ("4 conjoined invariants in < 0.1 s", status(bool(four), bool(four) and four[0] < 0.1),
+         f"{four[0]:.4f} s" if four else "n = 4 not run"),
+    ]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="small n only")
@@ -288,6 +323,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--flloat-budget", type=int, default=20, help="seconds per flloat call")
     ap.add_argument("--specs", type=Path, default=SPECS, metavar="DIR",
                     help="device specs whose rule sets are benchmarked (default: specs/)")
+    ap.add_argument("--check", action="store_true", help="exit 1 when a target is missed")
     ap.add_argument("--json", metavar="OUT", help="also write the results as JSON")
     args = ap.parse_args(argv)
     if not mona.available():
@@ -314,10 +350,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"  ProductRunner over 4 DFAs:      {thr['runner_positions_per_s']:>12,.0f} positions/s")
     print(f"  reference evaluator:            {thr['reference_positions_per_s']:>12,.0f} "
           "positions/s")
+    thr["parse_formulas_per_s"] = bench_parsing()
+    print(f"parsing rule-sized formulas:      {thr['parse_formulas_per_s']:>12,.0f} formulas/s")
+    print()
+    met = targets([*rows, *devices])
+    for name, state, evidence in met:
+        print(f"target {name}: {state} ({evidence})")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump({"families": rows, "devices": devices, "throughput": thr}, fh, indent=2)
-    return 0
+            json.dump({"families": rows, "devices": devices, "throughput": thr,
+                       "targets": [{"target": n, "status": st, "evidence": e}
+                                   for n, st, e in met]},
+                      fh, indent=2)
+    return 1 if args.check and any(state == "MISSED" for _, state, _ in met) else 0
 
 
 if __name__ == "__main__":

@@ -41,3 +41,17 @@ def test_the_families_match_mona_state_for_state() -> None:
     assert rows
     for r in rows:
         assert r["ours_states"] <= r["mona_states"] <= r["ours_states"] + 1, r
+
+
+def test_targets_say_missed_and_not_measured() -> None:
+    targets = _bench().targets
+
+    def row(n: int, ours: int, mona_states: int, ratio: float) -> dict:
+        return {"family": "invariants G(p->Xq)", "n": n, "ours_s": 0.001 * n,
+                "ours_states": ours, "mona_states": mona_states, "ratio": ratio}
+
+    good = [row(4, 17, 17, 0.2), row(8, 257, 257, 0.3)]
+    assert [s for _, s, _ in targets(good)] == ["met", "met", "met"]
+    assert [s for _, s, _ in targets([row(4, 17, 17, 0.2)])] == ["met", "not measured", "met"]
+    bad = [row(4, 18, 17, 0.2), row(8, 257, 257, 3.5)]
+    assert [s for _, s, _ in targets(bad)] == ["MISSED", "MISSED", "met"]

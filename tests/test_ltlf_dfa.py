@@ -337,14 +337,10 @@ def test_compile_is_cached_and_ignores_spans() -> None:
     assert compile_dfa(f1) is compile_dfa(f2) is compile_dfa("G(a -> F b)")
 
 
-def test_translation_speed_of_four_invariants() -> None:
-    import time
-
+def test_four_invariants_give_seventeen_states() -> None:
+    """Their translation time (target < 0.1 s) is printed and checked by benchmarks/ltlf_bench.py."""
     f = parse_formula(" & ".join(f"G(sp{i} -> X sq{i})" for i in range(4)))
-    t = time.perf_counter()
-    d = compile_dfa(f)
-    assert time.perf_counter() - t < 0.1
-    assert d.num_states == 17
+    assert compile_dfa(f).num_states == 17
 
 
 def test_atoms_outside_the_dfa_are_ignored() -> None:

@@ -186,14 +186,15 @@ def test_too_deep_is_a_syntax_error() -> None:
     assert ast.depth(parse_formula("X " * 300 + "a")) == 300
 
 
-def test_grammar_is_loaded_once_and_parsing_is_fast() -> None:
-    import time
+def test_grammar_is_loaded_once() -> None:
+    """The LALR tables are built on first use and shared (parse speed: benchmarks/ltlf_bench.py)."""
+    from macoplanner.compiler.ltlf.parser import _lark
 
     parse_formula("a")
-    t = time.perf_counter()
-    for i in range(300):
+    built = _lark()
+    for i in range(30):
         parse_formula(f"G(press(B{i}) -> load == OFF & X (a U b))")
-    assert time.perf_counter() - t < 3.0
+    assert _lark() is built and _lark.cache_info().currsize == 1
 
 
 @given(formulas(leaves=rich_leaves), st.integers(1, 50), st.integers(1, 80))

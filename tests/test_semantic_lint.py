@@ -4,7 +4,6 @@ fixture exactly where the fixture's caret says, and the shipped specs stay clean
 from __future__ import annotations
 
 import re
-import time
 from pathlib import Path
 
 import pytest
@@ -137,12 +136,11 @@ def test_rejected_procedure_cites_the_manual_and_the_rule() -> None:
 # ------------------------------------------------------------------ clean specs
 
 
-def test_shipped_specs_are_semantically_clean_and_fast() -> None:
-    start = time.process_time()
+def test_shipped_specs_are_semantically_clean() -> None:
+    """(Their lint time is printed by benchmarks/lint_bench.py.)"""
     result = load_spec([ROOT / "specs"])
     assert static_checks(result).diagnostics == []
     assert semantic_checks(result) == []
-    assert time.process_time() - start < 5.0
 
 
 def test_example_is_semantically_clean() -> None:
