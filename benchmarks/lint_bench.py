@@ -109,7 +109,7 @@ def device_text(i: int, aux: int) -> tuple[str, str]:
     ]
     proc = cite("Procedure: stop the generator.", "stop the generator")
     s += ['  procedure STOP_GEN "Stop the generator" {',
-          "    pre engine == RUNNING " + cite("Only a running generator is stopped."),
+          "    precondition engine == RUNNING " + cite("Only a running generator is stopped."),
           "    step 1: toggle(LOAD_SWITCH, OFF) post load == OFF " + cite("1. Load off."),
           "    step 2: wait(5 min) when temp_c > 30 degC " + cite("2. Cool down 5 minutes."),
           "    step 3: press(STOP) post engine == STOPPED retry 2 every 5 s "
@@ -120,7 +120,7 @@ def device_text(i: int, aux: int) -> tuple[str, str]:
     s += [
         "  safety no_stop_with_load: when load == ON forbid press(STOP) "
         + cite("WARNING: never stop the engine with the load on."),
-        "  parameter cooldown: [300, 900] s nominal 5 min tolerance 10 s for run_s "
+        "  parameter cooldown: [300, 900] s nominal 5 min tolerance 10 s "
         + cite("The cool-down lasts 300 to 900 s.", "300 to 900 s"),
         "  parameter speed_set: [5, 50] Hz nominal 30 Hz tolerance 0.5 Hz for SPEED_KNOB "
         + cite("Set the frequency between 5 and 50 Hz."),
@@ -132,7 +132,7 @@ def device_text(i: int, aux: int) -> tuple[str, str]:
         + cite("The load needs voltage."),
         "  rule no_double_start: forbid press(START) when engine == RUNNING "
         + cite("Do not press START while running."),
-        "  rule cool_enough: invariant temp_c <= 150 degC " + cite("Never exceed 150 degC."),
+        "  rule cool_enough: invariant temp_c <= 120 degC " + cite("Never exceed 120 degC."),
     ]
     for j in range(aux):
         n = f"AUX_{j}"
