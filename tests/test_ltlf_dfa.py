@@ -338,7 +338,7 @@ def test_compile_is_cached_and_ignores_spans() -> None:
 
 
 def test_four_invariants_give_seventeen_states() -> None:
-    """Their translation time (target < 0.1 s) is printed and checked by benchmarks/ltlf_bench.py."""
+    """Their translation time (target < 0.1 s) is checked by benchmarks/ltlf_bench.py."""
     f = parse_formula(" & ".join(f"G(sp{i} -> X sq{i})" for i in range(4)))
     assert compile_dfa(f).num_states == 17
 

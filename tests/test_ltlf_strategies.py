@@ -30,7 +30,8 @@ BOOL_BINARY = (ast.And, ast.Or, ast.Implies, ast.Iff)
 # full 10,000 examples in CI. The mapping is monotone (smaller byte = leaf, then unary, then
 # binary), and a zero byte is no node at all, so the shrinker, which lowers and zeroes bytes,
 # can both cut a subtree to a leaf and splice a node out: failures shrink as far as with
-# per-node strategies (e.g. to `a W b` or `X(a S a)`).
+# per-node strategies (engine bugs planted on purpose shrank to `true W a`, `X(a S a)` and
+# `X true`).
 _LEAF, _UNARY = 72, 144       # byte < 72: leaf (28%), < 144: unary (28%), else binary (44%)
 _ROOT_LEAF = 9                # the root is rarely a bare leaf (3.5%): those examples teach little
 _SKIP = 0                     # no node: lets the shrinker remove a node, keeping what follows
