@@ -5,12 +5,15 @@ from __future__ import annotations
 
 import importlib
 import inspect
+from pathlib import Path
 
 import pytest
 from hypothesis import settings
 
-LTLF_MODULES = ("test_ltlf_dfa", "test_ltlf_export", "test_ltlf_mona", "test_ltlf_parser",
-                "test_ltlf_semantics_table", "test_ltlf_cli", "test_fuzz_properties")
+# every LTLf test module (a new one is covered without being listed), and the LTLf properties
+# of the verifier's fuzz tests
+LTLF_MODULES = (*sorted(p.stem for p in Path(__file__).parent.glob("test_ltlf_*.py")),
+                "test_fuzz_properties")
 # checks of the test generators themselves, or properties over whole random devices (their
 # budget is set and explained where they are defined), not properties of the LTLf engine
 EXEMPT = {"test_strategies_generate_formulas_and_nonempty_traces",
@@ -19,8 +22,11 @@ EXEMPT = {"test_strategies_generate_formulas_and_nonempty_traces",
 
 def _properties() -> list:
     out = []
-    for name in (*LTLF_MODULES, "test_ltlf_strategies"):
-        module = importlib.import_module(name)
+    for name in LTLF_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except pytest.skip.Exception:  # its optional reference tools are missing: it skips too
+            continue
         for fname, fn in inspect.getmembers(module, inspect.isfunction):
             if getattr(fn, "is_hypothesis_test", False) and fname not in EXEMPT:
                 out.append(pytest.param(name, fname, fn._hypothesis_internal_use_settings,
