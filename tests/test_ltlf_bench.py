@@ -3,11 +3,11 @@ rule sets (times are printed by the script, never asserted)."""
 
 from __future__ import annotations
 
-import importlib.util
 from pathlib import Path
 
 import pytest
 
+from bench_support import load_benchmark
 from macoplanner.compiler.ltlf import mona
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -15,16 +15,8 @@ pytest.importorskip("ltlf2dfa", reason="ltlf2dfa (extra `ltl-ref`) is not instal
 pytestmark = pytest.mark.skipif(not mona.available(), reason="the `mona` binary is not installed")
 
 
-def _bench():
-    spec = importlib.util.spec_from_file_location("ltlf_bench", ROOT / "benchmarks/ltlf_bench.py")
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_every_shipped_device_is_benchmarked_and_never_larger_than_mona() -> None:
-    rows = _bench().bench_devices(ROOT / "specs")
+    rows = load_benchmark("ltlf_bench").bench_devices(ROOT / "specs")
     futures = {r["family"] for r in rows if r["family"].endswith(" future")}
     assert futures == {f"spec {d} future" for d in ("engine", "generator", "laser", "motor_drive")}
     for r in rows:
@@ -37,14 +29,14 @@ def test_every_shipped_device_is_benchmarked_and_never_larger_than_mona() -> Non
 
 
 def test_the_families_match_mona_state_for_state() -> None:
-    rows = _bench().bench_families(quick=True, use_flloat=False, flloat_budget=1)
+    rows = load_benchmark("ltlf_bench").bench_families(quick=True, use_flloat=False, flloat_budget=1)
     assert rows
     for r in rows:
         assert r["ours_states"] <= r["mona_states"] <= r["ours_states"] + 1, r
 
 
 def test_targets_say_missed_and_not_measured() -> None:
-    targets = _bench().targets
+    targets = load_benchmark("ltlf_bench").targets
 
     def row(n: int, ours: int, mona_states: int, ratio: float) -> dict:
         return {"family": "invariants G(p->Xq)", "n": n, "ours_s": 0.001 * n,
