@@ -8,31 +8,18 @@ from pathlib import Path
 
 import pytest
 
+from lint_support import expectations
 from macoplanner.compiler.lint.checks import static_checks
 from macoplanner.grammar.codes import CODES
 from macoplanner.grammar.loader import load_spec
 
 SPECS = Path(__file__).parent / "specs"
 FIXTURES = sorted((SPECS / "lint").glob("*.maco"))
-CARET = re.compile(r"^(\s*#\s*)(\^)\s*([EW]\d{3})\s*$")
 
 # Codes the static checks own; each needs a fixture that fires it.
 STATIC_CODES = {"E002", "E004", "E010", "E011", "E012", "E013", "E014", "E015", "E016", "E017",
                 "E018", "E019", "E020", "E021", "E022", "E023", "E024", "E030", "E031", "W040",
                 "E041", "E042", "E043", "E050"}
-
-
-def expectations(path: Path) -> set[tuple[str, int, int]]:
-    """(code, line, column) from `# ^ CODE` lines under the line they point into."""
-    out = set()
-    target = 0
-    for i, line in enumerate(path.read_text().splitlines(), 1):
-        m = CARET.match(line)
-        if m:
-            out.add((m.group(3), target, len(m.group(1)) + 1))
-        else:
-            target = i
-    return out
 
 
 def lint(path: Path) -> list:

@@ -8,10 +8,7 @@ from pathlib import Path
 import pytest
 
 from macoplanner.cli import main
-
-ROOT = Path(__file__).resolve().parent.parent
-SPECS = ROOT / "specs"
-PANEL = ROOT / "tests" / "specs" / "pddl"
+from pddl_support import PANEL, SPECS
 
 
 def export(tmp_path: Path, capsys, *extra: str, folder: Path = PANEL, device: str = "panel",

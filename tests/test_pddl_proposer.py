@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from macoplanner.ir_schema.plan import Plan
 from macoplanner.planner_bridge.fast_downward import FastDownwardProposer
 from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask, Proposer
-
-PANEL = Path(__file__).resolve().parent / "specs" / "pddl"
+from pddl_support import PANEL
 
 
 def test_fast_downward_proposer_satisfies_the_protocol():

@@ -14,17 +14,7 @@ import pytest
 
 from macoplanner.cli import main
 from macoplanner.compiler.pddl.tasksets import SHIPPED_DEVICES
-
-ROOT = Path(__file__).resolve().parent.parent
-SPECS = ROOT / "specs"
-PANEL = ROOT / "tests" / "specs" / "pddl"
-
-
-@functools.cache
-def handle(name: str, folder: Path = SPECS):
-    from macoplanner.compiler.pddl.loading import load_device
-
-    return load_device(str(folder), name)
+from pddl_support import PANEL, SPECS, handle
 
 
 def solve(name: str, init: dict, goal, folder: Path = SPECS):

@@ -2,25 +2,13 @@
 
 from __future__ import annotations
 
-import functools
 import sys
-from pathlib import Path
 
 from hypothesis import given
 from hypothesis import strategies as st
 
 from macoplanner.compiler.pddl.learn import holds, separate
-
-ROOT = Path(__file__).resolve().parent.parent
-SPECS = ROOT / "specs"
-PANEL = ROOT / "tests" / "specs" / "pddl"
-
-
-@functools.cache
-def handle(name: str, folder: Path = SPECS):
-    from macoplanner.compiler.pddl.loading import load_device
-
-    return load_device(str(folder), name)
+from pddl_support import SPECS, handle
 
 
 def shipped(name: str):

@@ -3,12 +3,12 @@ fixture exactly where the fixture's caret says, and the shipped specs stay clean
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 
+from lint_support import expectations
 from macoplanner.cli import main
 from macoplanner.compiler.lint.checks import static_checks
 from macoplanner.compiler.lint.semantic import semantic_checks
@@ -20,21 +20,7 @@ from strategies import devices
 ROOT = Path(__file__).resolve().parent.parent
 SPECS = ROOT / "tests" / "specs"
 FIXTURES = sorted((SPECS / "semantic").glob("*.maco"))
-CARET = re.compile(r"^(\s*#\s*)(\^)\s*([EW]\d{3})\s*$")
 SEMANTIC_CODES = {"E060", "E061", "W062", "W063", "E064", "E065"}
-
-
-def expectations(path: Path) -> set[tuple[str, int, int]]:
-    """(code, line, column) from `# ^ CODE` lines under the line they point into."""
-    out = set()
-    target = 0
-    for i, line in enumerate(path.read_text().splitlines(), 1):
-        m = CARET.match(line)
-        if m:
-            out.add((m.group(3), target, len(m.group(1)) + 1))
-        else:
-            target = i
-    return out
 
 
 def lint(*paths: Path) -> list:
