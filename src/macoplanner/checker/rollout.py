@@ -329,26 +329,24 @@ def _fixpoint3(view: View, s: list[Any], autos: list[tuple[int, list[Any], froze
 # Each rule reports once (its earliest step), so a finding already made is not rebuilt.
 
 
-def _unknown_part(sym: Any, s: list[Any], slots: Any, reasons: dict[str, str]) -> tuple[
-        str, tuple[str, ...]]:
-    names = unknown_names(sym, s, slots)
-    return (unknown_clause(names, reasons) if names else "a value is unknown"), names
+def _explain(sym: Any, s: list[Any], dep: Any, v: Any, reasons: dict[str, str], known: str,
+             undecided: str, now: str = "now ") -> tuple[str, tuple[str, ...]]:
+    """The message of a finding and the unknown values it names: `known`, with the values
+    it depends on, when the condition was decided; else `undecided` and why it could not be."""
+    if v is None:
+        names = unknown_names(sym, s, dep)
+        why = unknown_clause(names, reasons) if names else "a value is unknown"
+        return f"{undecided}: {why}", names
+    return known + (f" ({now}{assignments(sym, s, dep)})" if dep else ""), ()
 
 
 def _precondition(out: Findings, sym: Any, k: int, s: list[Any], p: StepPlan, req: Any,
                   rule: Any, v: Any, view: View, reasons: dict[str, str]) -> None:
     rid = f"precondition:{rule.pattern_text}"
     dep = view.linked.cond_deps[req.cond]
-    if v is None:
-        why, names = _unknown_part(sym, s, dep, reasons)
-        msg = f"{p.text} requires {req.text}, which cannot be checked: {why}"
-    else:
-        names = ()
-        msg = f"{p.text} requires {req.text}"
-        if req.message:
-            msg += f": {req.message}"
-        if dep:
-            msg += f" (now {assignments(sym, s, dep)})"
+    known = f"{p.text} requires {req.text}" + (f": {req.message}" if req.message else "")
+    msg, names = _explain(sym, s, dep, v, reasons, known,
+                          f"{p.text} requires {req.text}, which cannot be checked")
     out.add_always(Finding("precondition", rid, k, msg, s, f"requires {req.text}", req.source,
                            names))
 
@@ -357,15 +355,9 @@ def _safety(out: Findings, sym: Any, k: int, s: list[Any], p: StepPlan, clause: 
             view: View, reasons: dict[str, str]) -> None:
     if out.has("safety", clause.name):
         return
-    dep = view.linked.cond_deps[clause.trigger]
-    if v is None:
-        why, names = _unknown_part(sym, s, dep, reasons)
-        msg = f"{p.text} is forbidden when {clause.trigger_text}, which cannot be ruled out: {why}"
-    else:
-        names = ()
-        msg = f"{p.text} is forbidden when {clause.trigger_text}"
-        if dep:
-            msg += f" (now {assignments(sym, s, dep)})"
+    known = f"{p.text} is forbidden when {clause.trigger_text}"
+    msg, names = _explain(sym, s, view.linked.cond_deps[clause.trigger], v, reasons, known,
+                          f"{known}, which cannot be ruled out")
     out.add(Finding("safety", clause.name, k, msg, s, clause.text, clause.source, names))
 
 
@@ -378,14 +370,8 @@ def _verify(out: Findings, sym: Any, k: int, s: list[Any], p: StepPlan, v: Any, 
     if out.has("verify", rid):
         return
     dep = deps(p.verify_cond) if p.verify_cond is not None else frozenset()
-    if v is None:
-        why, names = _unknown_part(sym, s, dep, reasons)
-        msg = f"{p.text} cannot be confirmed: {why}"
-    else:
-        names = ()
-        msg = f"{p.text} fails in the predicted state"
-        if dep:
-            msg += f" ({assignments(sym, s, dep)})"
+    msg, names = _explain(sym, s, dep, v, reasons, f"{p.text} fails in the predicted state",
+                          f"{p.text} cannot be confirmed", now="")
     out.add(Finding("verify", rid, k, msg, s, cond_text, None, names))
 
 
