@@ -117,14 +117,11 @@ def test_verifiers_agree_on_random_devices(data: st.DataObject) -> None:
     each with fuzzer plans and schema-level random plans, whatever the profile: compiling a
     device costs far more than checking a plan."""
     device = data.draw(devices())
-    if any(c.positions and c.geometry.rotation is not None and c.geometry.rotation_unit is None
-           for c in device.controls):
-        return  # known deviation: see test_fuzz.py::test_optimized_turns_a_unitless_rotation
     try:
         cd = compile_device(device)
     except CompileError:
         return
-    checks = Checks(device, cd, unchanged_effect_limits=False)
+    checks = Checks(device, cd)
     gen = Generator(device, cd, random.Random(data.draw(st.integers(0, 2**16))))
     stream = gen.plans()
     cases = [next(stream) for _ in range(8)]

@@ -73,13 +73,13 @@ def _disagree(opt: Outcome, ref: Outcome) -> bool:
 class Checks:
     """Both verifiers of one device and the checks that compare them."""
 
-    def __init__(self, device: Any, cd: Any, **reference: Any) -> None:
+    def __init__(self, device: Any, cd: Any) -> None:
         from macoplanner.checker.reference import ReferenceVerifier
         from macoplanner.checker.verify import Verifier
 
         self.cd = cd
         self.opt = Verifier(cd)
-        self.ref = ReferenceVerifier(device, **reference)
+        self.ref = ReferenceVerifier(device)
 
     # -------------------------------------------------------------- running
 

@@ -80,19 +80,13 @@ class RefResult:
 
 
 class ReferenceVerifier:
-    """One device; `run(plan)` verifies a plan document (a dict or `ir_schema.plan.Plan`).
+    """One device; `run(plan)` verifies a plan document (a dict or `ir_schema.plan.Plan`)."""
 
-    `unchanged_effect_limits=False` skips the limits of an action's effect results when the
-    effects change nothing, as the optimized verifier does today (a known deviation from
-    the docs, see `test_optimized_checks_effect_results_that_change_nothing`): tests that
-    compare the two on random specs use it so that other differences stay visible."""
-
-    def __init__(self, device: M.Device, *, unchanged_effect_limits: bool = True) -> None:
+    def __init__(self, device: M.Device) -> None:
         from macoplanner.compiler.ltlf import parse_formula
         from macoplanner.grammar.parser import parse_condition
 
         self.device = device
-        self.unchanged_effect_limits = unchanged_effect_limits
         self.m = Model(device)
         self.rules = [(r, RuleLtl(parse_formula(r.formula))) for r in device.rules]
         self.atoms: dict[str, Any] = {}
@@ -348,10 +342,9 @@ class ReferenceVerifier:
             new[var] = v
         for var, d in deltas.items():
             new[var] = x[var] + d
-        if self.unchanged_effect_limits or new != base:
-            for var in (*assigned, *deltas):
-                if m.vars[var].type == "number":
-                    self._check_limits(res, var, new[var], k)
+        for var in (*assigned, *deltas):
+            if m.vars[var].type == "number":
+                self._check_limits(res, var, new[var], k)
         return new
 
     def _value(self, o: Any, x: State, act: Act | None, var: str, delta: bool) -> Any:
