@@ -67,19 +67,32 @@ def _section(title: str, lines: Sequence[str], empty: str = "(none)") -> list[st
     return [f"{title}:", *(lines if lines else [empty]), ""]
 
 
-def planning_prompt(query: str, state_text: str, evidence: Sequence[str], device: Any, *,
-                    rules: Sequence[str] = ()) -> str:
-    """The paper's "High-level task planning" prompt, filled."""
-    out = [PLANNING_INSTRUCTIONS, FORMAT_NOTE, ""]
+def _device_line(device: Any) -> str:
+    return f"Device: {device.name}" + (f" ({device.title})" if device.title else "")
+
+
+def _prompt(instructions: str, query: str, state_text: str, evidence: Sequence[str],
+            device: Any, rules: Sequence[str], plan: tuple[str, list[str]] | None = None) -> str:
+    """The body of the planning prompt and of the baseline repair prompts (those also show a
+    previous plan under its title)."""
+    out = [instructions, FORMAT_NOTE, ""]
     out.append(f"User command: {query}")
-    out.append(f"Device: {device.name}" + (f" ({device.title})" if device.title else ""))
+    out.append(_device_line(device))
     out.append(f"Device status: {state_text}")
     out.append("")
     out += _section("Structured evidence", [f"- {e}" for e in evidence])
     if rules:
         out += _section("Safety rules (from the manual)", [f"- {r}" for r in rules])
+    if plan is not None:
+        out += _section(*plan)
     out += _section("Allowed primitive library", library_lines(device))
     return "\n".join(out).rstrip() + "\n"
+
+
+def planning_prompt(query: str, state_text: str, evidence: Sequence[str], device: Any, *,
+                    rules: Sequence[str] = ()) -> str:
+    """The paper's "High-level task planning" prompt, filled."""
+    return _prompt(PLANNING_INSTRUCTIONS, query, state_text, evidence, device, rules)
 
 
 def plan_lines(plan: Any) -> list[str]:
@@ -97,7 +110,7 @@ def invalid_prompt(query: str, state_text: str, evidence: Sequence[str], device:
     clipped = answer if len(answer) <= 4000 else answer[:4000] + "\n[…]"
     out = [INSTRUCTIONS, FORMAT_NOTE, ""]
     out.append(f"User goal: {query}")
-    out.append(f"Device: {device.name}" + (f" ({device.title})" if device.title else ""))
+    out.append(_device_line(device))
     out.append(f"Current device state: {state_text}")
     out.append("")
     out += _section("Retrieved evidence", [f"- {e}" for e in evidence])
@@ -107,35 +120,18 @@ def invalid_prompt(query: str, state_text: str, evidence: Sequence[str], device:
     return "\n".join(out).rstrip() + "\n"
 
 
-def _plan_review_prompt(instructions: str, plan_title: str, query: str, state_text: str,
-                        evidence: Sequence[str], device: Any, plan: Any,
-                        rules: Sequence[str]) -> str:
-    """The shared body of the baseline repair prompts: a previous plan under `plan_title`."""
-    out = [instructions, FORMAT_NOTE, ""]
-    out.append(f"User command: {query}")
-    out.append(f"Device: {device.name}" + (f" ({device.title})" if device.title else ""))
-    out.append(f"Device status: {state_text}")
-    out.append("")
-    out += _section("Structured evidence", [f"- {e}" for e in evidence])
-    if rules:
-        out += _section("Safety rules (from the manual)", [f"- {r}" for r in rules])
-    out += _section(plan_title, plan_lines(plan))
-    out += _section("Allowed primitive library", library_lines(device))
-    return "\n".join(out).rstrip() + "\n"
-
-
 def failure_prompt(query: str, state_text: str, evidence: Sequence[str], device: Any,
                    plan: Any, *, rules: Sequence[str] = ()) -> str:
     """LLM³-style feedback: the previous plan failed — no rule, no step, no reason."""
-    return _plan_review_prompt(FAILURE_INSTRUCTIONS, "Previous plan (failed)", query,
-                               state_text, evidence, device, plan, rules)
+    return _prompt(FAILURE_INSTRUCTIONS, query, state_text, evidence, device, rules,
+                   ("Previous plan (failed)", plan_lines(plan)))
 
 
 def self_refine_prompt(query: str, state_text: str, evidence: Sequence[str], device: Any,
                        plan: Any, *, rules: Sequence[str] = ()) -> str:
     """ISR-LLM-style self-validation: the model reviews its own plan (no verifier)."""
-    return _plan_review_prompt(SELF_REFINE_INSTRUCTIONS, "Candidate plan", query,
-                               state_text, evidence, device, plan, rules)
+    return _prompt(SELF_REFINE_INSTRUCTIONS, query, state_text, evidence, device, rules,
+                   ("Candidate plan", plan_lines(plan)))
 
 
 def safety_rules(device: Any) -> list[str]:
