@@ -15,7 +15,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from macoplanner.ir_schema.plan import Plan
-from macoplanner.planner_bridge.output import InfeasibleAnswer, InvalidOutput, parse_output
+from macoplanner.planner_bridge.output import answer_to_plan
 from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask
 from macoplanner.planner_bridge.session import Session
 
@@ -43,11 +43,4 @@ class OpenAIProposer:
         self.last_prompt, self.last_answer = prompt, None
         answer = self.chat([{"role": "user", "content": prompt}])
         self.last_answer = answer
-        try:
-            parsed = parse_output(answer, self.session.device, self.session.linked)
-        except InvalidOutput as e:
-            e.answer = answer
-            raise
-        if isinstance(parsed, InfeasibleAnswer):
-            return Infeasible(f"the model answered INFEASIBLE{': ' + parsed.reason if parsed.reason else ''}")
-        return parsed.model_copy(update={"initial_state": self.session.given_state()})
+        return answer_to_plan(answer, self.session, "the model answered ")

@@ -17,9 +17,13 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.ir_schema.expr import PRIMITIVES
+
+if TYPE_CHECKING:
+    from macoplanner.ir_schema.plan import Plan
+    from macoplanner.planner_bridge.proposer import Infeasible
 
 MAX_OUTPUT_CHARS = 20_000
 MAX_STEPS = 200
@@ -67,6 +71,23 @@ def _clip(text: str, n: int = 80) -> str:
 def _lines(text: str) -> list[str]:
     """The output's lines without blank lines and code-fence markers."""
     return [ln for ln in text.splitlines() if ln.strip() and not _FENCE.match(ln)]
+
+
+def answer_to_plan(answer: str, session: Any, infeasible_prefix: str) -> Plan | Infeasible:
+    """A text answer as a proposer hands it to the loop: a `Plan` starting from the
+    session's given state, or `Infeasible` ("<prefix>INFEASIBLE: reason"); an
+    `InvalidOutput` carries the answer so the repair prompt can show it."""
+    from macoplanner.planner_bridge.proposer import Infeasible
+
+    try:
+        parsed = parse_output(answer, session.device, session.linked)
+    except InvalidOutput as e:
+        e.answer = answer
+        raise
+    if isinstance(parsed, InfeasibleAnswer):
+        reason = f": {parsed.reason}" if parsed.reason else ""
+        return Infeasible(f"{infeasible_prefix}INFEASIBLE{reason}")
+    return parsed.model_copy(update={"initial_state": session.given_state()})
 
 
 def parse_output(text: str, device: str, linked: Any) -> Any:

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from macoplanner.ir_schema.plan import Plan
-from macoplanner.planner_bridge.output import InfeasibleAnswer, InvalidOutput, parse_output
+from macoplanner.planner_bridge.output import answer_to_plan
 from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask
 from macoplanner.planner_bridge.session import Session
 
@@ -58,11 +58,4 @@ class ScriptedProposer:
             self.last_answer = None
             return item
         self.last_answer = item
-        try:
-            parsed = parse_output(item, self.session.device, self.session.linked)
-        except InvalidOutput as e:
-            e.answer = item
-            raise
-        if isinstance(parsed, InfeasibleAnswer):
-            return Infeasible(f"{path}: INFEASIBLE{': ' + parsed.reason if parsed.reason else ''}")
-        return parsed.model_copy(update={"initial_state": self.session.given_state()})
+        return answer_to_plan(item, self.session, f"{path}: ")
