@@ -107,16 +107,21 @@ class Types:
             self.lint.report("E013", r.span, f"'{r.name}' is {_a(_sym_desc(s))}, not a condition",
                              help_)
             return
-        if r.name in self.sym.values:
-            owner = self._owner_of(r.name)
-            self.lint.report("E013", r.span, f"'{r.name}' is a value, not a condition",
-                             f"compare a variable with it: {owner} == {r.name}" if owner
-                             else None)
+        if self._value_used_as(r, "a condition"):
             return
         pool = [n for n in self.sym.names("mode", "state")
                 if self.sym.get(n).kind == "mode" or self.sym.domain(n) == BOOL]
         self.lint.report("E010", r.span, f"undefined name '{r.name}'",
                          self.lint.suggest(r.name, pool or self.sym.names(*SUBJECT_KINDS)))
+
+    def _value_used_as(self, r: X.Ref, what: str) -> bool:
+        """E013 when `r` names a value where `what` is needed; whether it did."""
+        if r.name not in self.sym.values:
+            return False
+        owner = self._owner_of(r.name)
+        self.lint.report("E013", r.span, f"'{r.name}' is a value, not {what}",
+                         f"compare a variable with it: {owner} == {r.name}" if owner else None)
+        return True
 
     def _owner_of(self, value: str) -> str | None:
         for n, s in self.sym.symbols.items():
@@ -187,11 +192,7 @@ class Types:
         return VType(d.type, d.values, d.unit, d.range, r.name)
 
     def _undefined(self, r: X.Ref) -> None:
-        if r.name in self.sym.values:
-            owner = self._owner_of(r.name)
-            self.lint.report("E013", r.span, f"'{r.name}' is a value, not a variable",
-                             f"compare a variable with it: {owner} == {r.name}" if owner
-                             else None)
+        if self._value_used_as(r, "a variable"):
             return
         self.lint.report("E010", r.span, f"undefined name '{r.name}'",
                          self.lint.suggest(r.name, self.sym.names(*SUBJECT_KINDS)))
