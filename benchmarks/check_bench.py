@@ -39,8 +39,8 @@ def spec_folder() -> Path:
 
 
 def alphabet(linked: Any) -> list[Any]:
-    from macoplanner.checker.patterns import Action
-    from macoplanner.checker.plans import normalize_one
+    from macoplanner.compiler.semantics.patterns import Action
+    from macoplanner.compiler.semantics.plans import normalize_one
 
     sym = linked.cd.symbols
     out: list[Any] = []
@@ -66,7 +66,7 @@ def alphabet(linked: Any) -> list[Any]:
 
 def walk(linked: Any, x0: list[Any], n: int, rnd: random.Random) -> list[Any]:
     """n actions, each one whose preconditions hold where it is taken."""
-    from macoplanner.checker.rollout import SpecModelError, rollout
+    from macoplanner.compiler.semantics.rollout import SpecModelError, rollout
 
     view = linked.view(False)
     acts = alphabet(linked)
@@ -131,8 +131,8 @@ def main() -> int:
     seconds = 0.5 if args.quick else 2.0
     runs = 3 if args.quick else 7
 
-    from macoplanner.checker.cache import load_devices
-    from macoplanner.checker.linked import LinkedDevice
+    from macoplanner.compiler.semantics.cache import load_devices
+    from macoplanner.compiler.semantics.linked import LinkedDevice
 
     folder = spec_folder()
     results: dict[str, Any] = {"specs": str(folder.relative_to(ROOT)), "devices": {}}
@@ -158,7 +158,7 @@ def main() -> int:
             row[f"verdicts_{n}"] = verdicts
         # CPU seconds of the fresh process, imports included (the machine may be shared)
         code = ("import sys,time;t=time.process_time();"
-                "from macoplanner.checker.cache import load_devices;"
+                "from macoplanner.compiler.semantics.cache import load_devices;"
                 f"load_devices({str(folder)!r}, only={name!r}, use_cache=bool(int(sys.argv[1])));"
                 "print(time.process_time()-t)")
         cold = [float(subprocess.run([py, "-c", code, "0"], env=env, capture_output=True,
@@ -189,7 +189,7 @@ def main() -> int:
     base, base_cpu = timed([py, "-c", "pass"], env, runs)
     cli, cli_cpu = timed(cmd, env, runs)
     vcli, vcli_cpu = timed([exe, "check", str(verify_plan), "--specs", str(folder)], env, runs)
-    direct, direct_cpu = timed([py, "-c", "import sys; from macoplanner.checker.command import "
+    direct, direct_cpu = timed([py, "-c", "import sys; from macoplanner.cli.check import "
                                 "run, add_arguments; import argparse; p = "
                                 "argparse.ArgumentParser(); add_arguments(p); "
                                 "sys.exit(run(p.parse_args(sys.argv[1:])))",

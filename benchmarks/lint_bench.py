@@ -180,8 +180,8 @@ def generate(folder: Path, lines: int, aux: int = 12) -> tuple[int, int]:
 
 def lint_in_process(folder: Path) -> dict[str, float]:
     """One in-process lint with rendering: wall and CPU seconds, and the load/check split."""
+    from macoplanner.cli.lint import run_lint
     from macoplanner.compiler.lint.checks import static_checks
-    from macoplanner.compiler.lint.command import run_lint
     from macoplanner.grammar.loader import load_spec
 
     gc.collect()

@@ -68,10 +68,10 @@ def bench_subset(specs: str, n: int) -> dict:
 
 
 def bench_procedures(specs: str) -> dict:
-    from macoplanner.checker.procedures import instantiate
     from macoplanner.compiler.pddl.loading import load_device
     from macoplanner.compiler.pddl.task import resolve
     from macoplanner.compiler.pddl.tasksets import SHIPPED_DEVICES, procedure_tasks
+    from macoplanner.compiler.semantics.procedures import instantiate
     from macoplanner.grammar.loader import load_spec
 
     res = load_spec([specs])

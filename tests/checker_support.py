@@ -6,8 +6,8 @@ import functools
 from pathlib import Path
 from typing import Any
 
-from macoplanner.checker.compiled import CompiledDevice, compile_device
 from macoplanner.checker.verify import CheckResult, Verifier
+from macoplanner.compiler.semantics.compiled import CompiledDevice, compile_device
 from macoplanner.grammar.loader import load_spec
 from macoplanner.ir_schema import model as M
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import pytest
 
 from checker_support import compiled, rules_at, run, step
-from macoplanner.checker.abstraction import CONFIDENCE_FLOOR, STALE_AFTER_S, abstract
-from macoplanner.checker.plans import InputError
-from macoplanner.checker.values import UNKNOWN
+from macoplanner.compiler.semantics.abstraction import CONFIDENCE_FLOOR, STALE_AFTER_S, abstract
+from macoplanner.compiler.semantics.plans import InputError
+from macoplanner.compiler.semantics.values import UNKNOWN
 
 
 def _x0(name: str, initial=None, doc=None, now=None) -> dict:

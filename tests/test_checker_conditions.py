@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from checker_support import compile_text, compiled
-from macoplanner.checker import conditions as C
-from macoplanner.checker.values import UNKNOWN
+from macoplanner.compiler.semantics import conditions as C
+from macoplanner.compiler.semantics.values import UNKNOWN
 from macoplanner.grammar.parser import parse_condition
 
 
@@ -123,7 +123,7 @@ device toy {
 """)
     assert cd.symbols.modes["M2"] == ("and", (("cmp", "==", ("slot", 0, None), ("const", "P")),
                                               ("truth", 1)))
-    from macoplanner.checker.compiled import CompileError
+    from macoplanner.compiler.semantics.compiled import CompileError
 
     with pytest.raises(CompileError, match="defined in terms of itself"):
         compile_text(tmp_path, """

@@ -16,7 +16,7 @@ HEAVY = ("pint", "z3", "networkx", "dd", "lark", "torch", "mujoco", "open3d",
 
 PROBE = """
 import argparse, json, sys
-from macoplanner.checker import command
+from macoplanner.cli import check as command
 p = argparse.ArgumentParser(); command.add_arguments(p)
 rc = command.run(p.parse_args(sys.argv[1:]))
 heavy = sorted(m for m in sys.modules if m.split('.')[0] in {heavy_roots!r} or m in {heavy!r})
@@ -30,7 +30,7 @@ def _env(tmp: Path) -> dict[str, str]:
 
 
 def test_verb_modules_import_nothing_heavy() -> None:
-    code = ("import sys; import macoplanner.checker.command, macoplanner.checker.spec_tests; "
+    code = ("import sys; import macoplanner.cli.check, macoplanner.cli.test; "
             "print(sorted(m for m in sys.modules if m.startswith(('pydantic', 'lark', "
             "'macoplanner.checker.verify', 'macoplanner.ir_schema'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

@@ -5,10 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 from checker_support import compile_text, compiled, ir
-from macoplanner.checker.abstraction import abstract
-from macoplanner.checker.linked import LinkedDevice
-from macoplanner.checker.procedures import instantiate
 from macoplanner.checker.testrun import run_device
+from macoplanner.compiler.semantics.abstraction import abstract
+from macoplanner.compiler.semantics.linked import LinkedDevice
+from macoplanner.compiler.semantics.procedures import instantiate
 from macoplanner.grammar.loader import load_spec
 
 

@@ -18,16 +18,16 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from checker_support import compiled, ir
-from macoplanner.checker import conditions as C
-from macoplanner.checker.compiled import CompileError, compile_device
-from macoplanner.checker.linked import LinkedDevice
-from macoplanner.checker.patterns import Action
-from macoplanner.checker.plans import InputError, normalize_one
-from macoplanner.checker.rollout import SpecModelError
 from macoplanner.checker.temporal import positions
-from macoplanner.checker.values import UNKNOWN
 from macoplanner.checker.verify import check
 from macoplanner.compiler.ltlf import compile_dfa, holds, parse_formula
+from macoplanner.compiler.semantics import conditions as C
+from macoplanner.compiler.semantics.compiled import CompileError, compile_device
+from macoplanner.compiler.semantics.linked import LinkedDevice
+from macoplanner.compiler.semantics.patterns import Action
+from macoplanner.compiler.semantics.plans import InputError, normalize_one
+from macoplanner.compiler.semantics.rollout import SpecModelError
+from macoplanner.compiler.semantics.values import UNKNOWN
 from strategies import conditions, devices, plans
 
 DEVICES = ("generator", "engine", "motor_drive")
@@ -209,8 +209,8 @@ def test_random_devices_and_plans_never_crash(data: st.DataObject) -> None:
     except CompileError:
         return  # a generated device the checker refuses is a spec error, reported, not a crash
     ld = LinkedDevice(cd)
-    from macoplanner.checker import plans as P
-    from macoplanner.checker.abstraction import abstract
+    from macoplanner.compiler.semantics import plans as P
+    from macoplanner.compiler.semantics.abstraction import abstract
 
     plan = data.draw(plans(device))
     try:

@@ -7,9 +7,9 @@ from pathlib import Path
 import pytest
 
 from checker_support import compile_text, rules_at, run, run_compiled, step
-from macoplanner.checker.conditions import NO_ACTION
-from macoplanner.checker.rollout import SpecModelError
 from macoplanner.checker.temporal import positions
+from macoplanner.compiler.semantics.conditions import NO_ACTION
+from macoplanner.compiler.semantics.rollout import SpecModelError
 
 RUNNING = {"engine": "RUNNING", "voltage_ok": True}
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from macoplanner.compiler.fmt.command import format_text
+from macoplanner.cli.fmt import format_text
 from macoplanner.compiler.fmt.printer import format_device, format_parsed, format_spec
 from macoplanner.grammar.diagnostics import SpecError
 from macoplanner.grammar.loader import _merge, load_spec

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
+from macoplanner.cli import fmt as command
 from macoplanner.cli import main
-from macoplanner.compiler.fmt import command
 
 UGLY = "device d {state a:bool  # why\n  control B: button}\n"
 PRETTY = "device d {\n  state a: bool  # why\n  control B: button\n}\n"
@@ -126,6 +126,6 @@ def test_fmt_imports_nothing_heavy() -> None:
     run = ("from macoplanner.cli import main; "
            "main(['fmt', '--check', 'tests/specs/example.maco'])")
     assert _imported_after(run, "torch", "mujoco", "open3d") == []
-    mine = ("import macoplanner.compiler.fmt.command, macoplanner.ir_schema.graph, "
+    mine = ("import macoplanner.cli.fmt, macoplanner.ir_schema.graph, "
             "macoplanner.ir_schema.compare")
     assert _imported_after(mine, "networkx", "jsonschema") == []

@@ -10,10 +10,10 @@ from typing import Any
 
 import pytest
 
-from macoplanner.checker.compiled import compile_device
 from macoplanner.checker.fuzz_check import Checks, _ddmin, rename, shrink
 from macoplanner.checker.fuzz_gen import Generator
 from macoplanner.cli import main
+from macoplanner.compiler.semantics.compiled import compile_device
 from macoplanner.grammar.loader import load_spec
 from macoplanner.ir_schema import model as M
 
@@ -94,8 +94,8 @@ def test_a_planted_bug_is_found_and_shrunk(monkeypatch: pytest.MonkeyPatch,
                                           capsys: pytest.CaptureFixture[str]) -> None:
     """The optimized verifier stops reporting safety clauses: fuzz must notice, and write
     minimal plans that show it."""
-    from macoplanner.checker import rollout
-    from macoplanner.checker.plans import load_plan
+    from macoplanner.compiler.semantics import rollout
+    from macoplanner.compiler.semantics.plans import load_plan
 
     monkeypatch.setattr(rollout, "_safety", lambda *a, **k: None)
     out = tmp_path / "found"
@@ -132,10 +132,10 @@ def test_same_seed_same_plans() -> None:
 
 
 def _spec_test_plans(name: str) -> list[dict[str, Any]]:
-    from macoplanner.checker.abstraction import abstract
-    from macoplanner.checker.plans import normalize_call
-    from macoplanner.checker.procedures import instantiate
-    from macoplanner.checker.testrun import given_document as given
+    from macoplanner.compiler.semantics.abstraction import abstract
+    from macoplanner.compiler.semantics.abstraction import given_document as given
+    from macoplanner.compiler.semantics.plans import normalize_call
+    from macoplanner.compiler.semantics.procedures import instantiate
 
     d = device(name)
     g = generator(name)

@@ -23,11 +23,11 @@ from typing import Any
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from macoplanner.checker.compiled import CompileError, compile_device
 from macoplanner.checker.fuzz_check import Checks
 from macoplanner.checker.fuzz_gen import Generator
 from macoplanner.checker.reference_ltl import RuleLtl, Unsupported
 from macoplanner.compiler.ltlf import compile_dfa
+from macoplanner.compiler.semantics.compiled import CompileError, compile_device
 from macoplanner.grammar.loader import load_spec
 from strategies import devices, plans
 from test_ltlf_strategies import formulas, traces

@@ -271,7 +271,7 @@ def semantic(monkeypatch: pytest.MonkeyPatch) -> list:
     mod = types.ModuleType(name)
     mod.__spec__ = importlib.machinery.ModuleSpec(name, None)
 
-    def semantic_checks(result):
+    def semantic_checks(result, verify):
         calls.append(result)
         f = result.spec.devices[0].files[0]
         return [Diagnostic(f, 1, 1, 1, 7, "warning", "W062", "a vacuous rule")]

@@ -18,7 +18,7 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from macoplanner.compiler.lint.command import run_lint
+from macoplanner.cli.lint import run_lint
 
 SPECS = Path(__file__).parent / "specs"
 EXAMPLE = (SPECS / "example.maco").read_text()

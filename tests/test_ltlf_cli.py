@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from macoplanner.compiler.ltlf import cli
+from macoplanner.cli import ltl as cli
 
 
 def _run(*argv: str, stdin: str | None = None,

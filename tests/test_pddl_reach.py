@@ -102,14 +102,14 @@ def test_reach_writes_the_pddl_it_solved(tmp_path, capsys):
 def test_a_disagreement_is_a_bug_not_an_answer(tmp_path, capsys, monkeypatch):
     """If the checker rejected the planner's plan for a constraint the PDDL encodes, reach
     must fail loudly (exit 3, both views), never print a plan."""
-    from macoplanner.compiler.pddl import refine
+    from macoplanner.planner_bridge import refine
 
     real = refine.verify_actions
 
     def hostile(linked, actions, x0):
         result = real(linked, actions, x0)
         if actions:
-            from macoplanner.checker.findings import Finding
+            from macoplanner.compiler.semantics.findings import Finding
 
             result.findings.append(Finding("fsm", "stage_steps", 1, "injected by the test",
                                            list(x0), None, None))

@@ -139,7 +139,7 @@ def test_names_are_pddl_identifiers():
 def test_verb_modules_import_nothing_heavy():
     import subprocess
 
-    code = ("import sys, macoplanner.compiler.pddl.command, macoplanner.planner_bridge.reach\n"
+    code = ("import sys, macoplanner.cli.export, macoplanner.cli.reach\n"
             "heavy = [m for m in ('unified_planning', 'pddl', 'lark', 'pydantic') "
             "if m in sys.modules]\nprint(','.join(heavy))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 from lint_support import expectations
+from macoplanner.checker.verify import check
 from macoplanner.cli import main
 from macoplanner.compiler.lint.checks import static_checks
 from macoplanner.compiler.lint.semantic import semantic_checks
@@ -26,7 +27,7 @@ SEMANTIC_CODES = {"E060", "E061", "W062", "W063", "E064", "E065"}
 def lint(*paths: Path) -> list:
     result = load_spec(list(paths))
     assert result.ok, result.diagnostics
-    return static_checks(result).diagnostics + semantic_checks(result)
+    return static_checks(result).diagnostics + semantic_checks(result, verify=check)
 
 
 def one(path: Path, code: str, line: int | None = None):
@@ -126,7 +127,7 @@ def test_shipped_specs_are_semantically_clean() -> None:
     """(Their lint time is printed by benchmarks/lint_bench.py.)"""
     result = load_spec([ROOT / "specs"])
     assert static_checks(result).diagnostics == []
-    assert semantic_checks(result) == []
+    assert semantic_checks(result, verify=check) == []
 
 
 def test_example_is_semantically_clean() -> None:
@@ -147,9 +148,9 @@ def test_lint_cli_runs_the_semantic_layer(capsys: pytest.CaptureFixture[str]) ->
 
 
 def test_precondition_state_changes_as_little_as_possible() -> None:
-    from macoplanner.checker.compiled import compile_device
     from macoplanner.compiler.lint.semantic_procedures import minimal_state
     from macoplanner.compiler.lint.semantic_z3 import StateSpace
+    from macoplanner.compiler.semantics.compiled import compile_device
     from macoplanner.grammar.parser import parse_condition
 
     result = load_spec([SPECS / "semantic" / "e065_procedure_rejected.maco"])
@@ -180,5 +181,5 @@ def test_random_devices_never_crash_the_semantic_layer(device: M.Device) -> None
     """Random well-formed devices (inconsistent rules, odd FSMs and procedures included)
     give semantic findings, never exceptions."""
     result = LoadResult(M.Spec(devices=(device,)), [], {})
-    for d in semantic_checks(result):
+    for d in semantic_checks(result, verify=check):
         assert d.code in SEMANTIC_CODES and d.severity == CODES[d.code].severity

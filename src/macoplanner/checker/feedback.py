@@ -89,7 +89,7 @@ def _initial_state(plan: Any, device: Any) -> dict[str, Any]:
 
 
 def library(device: Any) -> list[str]:
-    from macoplanner.checker.compiled import control_actions
+    from macoplanner.compiler.semantics.compiled import control_actions
     from macoplanner.ir_schema import expr as X
 
     def fits(c: Any, prim: str) -> bool:

@@ -84,8 +84,8 @@ class Checks:
     # -------------------------------------------------------------- running
 
     def optimized(self, plan: Plan) -> Outcome:
-        from macoplanner.checker.plans import InputError
-        from macoplanner.checker.rollout import SpecModelError
+        from macoplanner.compiler.semantics.plans import InputError
+        from macoplanner.compiler.semantics.rollout import SpecModelError
 
         try:
             r = self.opt.run(plan)

@@ -20,9 +20,9 @@ import random
 from collections.abc import Iterator
 from typing import Any
 
-from macoplanner.checker.compiled import CompiledDevice
-from macoplanner.checker.linked import LinkedDevice
-from macoplanner.checker.values import fmt_number
+from macoplanner.compiler.semantics.compiled import CompiledDevice
+from macoplanner.compiler.semantics.linked import LinkedDevice
+from macoplanner.compiler.semantics.values import fmt_number
 from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema import units as U
@@ -162,13 +162,13 @@ class Generator:
     # -------------------------------------------------------------- seeds
 
     def _seeds(self) -> list[Plan]:
-        from macoplanner.checker.abstraction import abstract
-        from macoplanner.checker.plans import InputError, normalize_call
-        from macoplanner.checker.procedures import instantiate
-        from macoplanner.checker.rollout import SpecModelError
-        from macoplanner.checker.testrun import given_document as given
         from macoplanner.compiler.lint.semantic_procedures import minimal_state
         from macoplanner.compiler.lint.semantic_z3 import StateSpace
+        from macoplanner.compiler.semantics.abstraction import abstract
+        from macoplanner.compiler.semantics.abstraction import given_document as given
+        from macoplanner.compiler.semantics.plans import InputError, normalize_call
+        from macoplanner.compiler.semantics.procedures import instantiate
+        from macoplanner.compiler.semantics.rollout import SpecModelError
 
         d = self.device
         out: list[Plan] = [self.plan({}, [])]

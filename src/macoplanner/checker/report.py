@@ -13,10 +13,10 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from macoplanner.checker.conditions import NO_ACTION
-from macoplanner.checker.patterns import Action
-from macoplanner.checker.values import value_text
 from macoplanner.checker.verify import CheckResult, to_report
+from macoplanner.compiler.semantics.conditions import NO_ACTION
+from macoplanner.compiler.semantics.patterns import Action
+from macoplanner.compiler.semantics.values import value_text
 
 
 def _plural(n: int, word: str) -> str:
@@ -129,7 +129,7 @@ def render_json(result: CheckResult) -> str:
 
 def render_sarif(result: CheckResult, plan_file: str, plan_text: str | None) -> str:
     from macoplanner import __version__
-    from macoplanner.checker.jsonpos import positions
+    from macoplanner.compiler.semantics.jsonpos import positions
 
     pos = positions(plan_text) if plan_text else {}
     rules: dict[str, dict[str, Any]] = {}

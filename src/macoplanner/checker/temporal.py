@@ -16,17 +16,17 @@ from __future__ import annotations
 
 from typing import Any
 
-from macoplanner.checker.conditions import NO_ACTION
-from macoplanner.checker.findings import (
+from macoplanner.compiler.semantics.conditions import NO_ACTION
+from macoplanner.compiler.semantics.findings import (
     Finding,
     Findings,
     assignments,
     unknown_clause,
     unknown_names,
 )
-from macoplanner.checker.linked import View
-from macoplanner.checker.rollout import Rollout
-from macoplanner.checker.values import UNKNOWN
+from macoplanner.compiler.semantics.linked import View
+from macoplanner.compiler.semantics.rollout import Rollout
+from macoplanner.compiler.semantics.values import UNKNOWN
 
 
 def positions(view: View, r: Rollout) -> list[Any]:

@@ -22,10 +22,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from macoplanner.checker.findings import Finding
-from macoplanner.checker.linked import LinkedDevice
-from macoplanner.checker.patterns import Action
-from macoplanner.checker.values import fmt_number
+from macoplanner.compiler.semantics.findings import Finding
+from macoplanner.compiler.semantics.linked import LinkedDevice
+from macoplanner.compiler.semantics.patterns import Action
 
 KINDS = frozenset({"ltl", "safety", "fsm", "precondition", "parameter", "verify"})
 
@@ -61,27 +60,12 @@ def matches(f: Finding, rule: str, step: int) -> bool:
     return f.step == step and (f.rule == rule or (rule in KINDS and f.kind == rule))
 
 
-def given_document(test: Any) -> dict[str, Any]:
-    """A test's `given` as an initial-state document (what Abs() reads)."""
-    from macoplanner.ir_schema import expr as X
-
-    out: dict[str, Any] = {}
-    for k, v in test.given.items():
-        if isinstance(v, X.Ref):
-            out[k] = v.name
-        elif isinstance(v, X.BoolLit):
-            out[k] = v.value
-        else:
-            out[k] = fmt_number(v.value) + (f" {v.unit}" if v.unit else "")
-    return out
-
-
 def run_test(linked: LinkedDevice, device: Any, test: Any) -> Outcome:
-    from macoplanner.checker.abstraction import abstract
-    from macoplanner.checker.plans import InputError, normalize_call
-    from macoplanner.checker.procedures import instantiate
-    from macoplanner.checker.rollout import SpecModelError
     from macoplanner.checker.verify import check
+    from macoplanner.compiler.semantics.abstraction import abstract, given_document
+    from macoplanner.compiler.semantics.plans import InputError, normalize_call
+    from macoplanner.compiler.semantics.procedures import instantiate
+    from macoplanner.compiler.semantics.rollout import SpecModelError
 
     o = Outcome(device.name, test.name, test.expect)
     cd = linked.cd

@@ -14,14 +14,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from macoplanner.checker import fsm, temporal
-from macoplanner.checker.abstraction import Abstract, abstract
-from macoplanner.checker.compiled import CompiledDevice
-from macoplanner.checker.findings import Finding
-from macoplanner.checker.linked import LinkedDevice
-from macoplanner.checker.patterns import Action
-from macoplanner.checker.rollout import Rollout, rollout
-from macoplanner.checker.values import UNKNOWN, json_value
+from macoplanner.checker import temporal
+from macoplanner.compiler.semantics import fsm
+from macoplanner.compiler.semantics.abstraction import Abstract, abstract
+from macoplanner.compiler.semantics.compiled import CompiledDevice
+from macoplanner.compiler.semantics.findings import Finding
+from macoplanner.compiler.semantics.linked import LinkedDevice
+from macoplanner.compiler.semantics.patterns import Action
+from macoplanner.compiler.semantics.rollout import Rollout, rollout
+from macoplanner.compiler.semantics.values import UNKNOWN, json_value
 
 
 @dataclass
@@ -81,14 +82,14 @@ class Verifier:
 
     @classmethod
     def from_specs(cls, specs: str | Path, device: str, *, use_cache: bool = True) -> Verifier:
-        from macoplanner.checker.cache import load_devices
+        from macoplanner.compiler.semantics.cache import load_devices
 
         devices = load_devices(specs, only=device, use_cache=use_cache)
         return cls(devices[device])
 
     def actions(self, plan: Any) -> list[Action]:
         """A `Plan` (or its dict) → normalized actions; `InputError` if malformed."""
-        from macoplanner.checker import plans
+        from macoplanner.compiler.semantics import plans
 
         plan = _as_plan(plan)
         return plans.normalize(self.linked, plan.steps)
@@ -104,7 +105,7 @@ class Verifier:
         return to_report(self.run(plan, state, now=now))
 
     def run(self, plan: Any, state: Any = None, *, now: float | None = None) -> CheckResult:
-        from macoplanner.checker.plans import InputError, Issue
+        from macoplanner.compiler.semantics.plans import InputError, Issue
 
         plan = _as_plan(plan)
         if plan.device != self.compiled.name:
@@ -120,7 +121,7 @@ def _as_plan(plan: Any) -> Any:
         return plan
     from pydantic import ValidationError
 
-    from macoplanner.checker.plans import InputError, schema_issues
+    from macoplanner.compiler.semantics.plans import InputError, schema_issues
 
     try:
         return Plan.model_validate(plan)

@@ -22,12 +22,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from macoplanner.checker.patterns import Action
 from macoplanner.compiler.pddl.loading import DeviceHandle
-from macoplanner.compiler.pddl.refine import Disagreement
 from macoplanner.compiler.pddl.task import ResolvedTask
+from macoplanner.compiler.semantics.patterns import Action
 from macoplanner.ir_schema.plan import Plan
 from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask
+from macoplanner.planner_bridge.refine import Disagreement
 
 SEARCH = "astar(blind())"
 #: Invariant synthesis (mutex groups) is exponential in conditional effects with disjunctive
@@ -125,8 +125,9 @@ def solve_task(handle: DeviceHandle, task: ResolvedTask, *, universe: Any = None
                max_nodes: int | None = None) -> Solution:
     """The shortest plan for `task` found by Fast Downward and verified, or the proof that
     there is none (the exploration was exhaustive; Fast Downward agrees on its PDDL)."""
-    from macoplanner.compiler.pddl import model, refine, writer
+    from macoplanner.compiler.pddl import model, writer
     from macoplanner.compiler.pddl.explore import constraints_of
+    from macoplanner.planner_bridge import refine
 
     linked = handle.linked
     U = frozenset(constraints_of(linked.cd) if universe is None else universe)
@@ -282,10 +283,10 @@ class FastDownwardProposer:
 
     def propose(self, task: ProposalTask, evidence: list[Any],
                 feedback: str | None) -> Plan | Infeasible:
-        from macoplanner.checker.plans import InputError
         from macoplanner.compiler.pddl.explore import AbstractionTooLarge
         from macoplanner.compiler.pddl.loading import load_device
         from macoplanner.compiler.pddl.task import resolve
+        from macoplanner.compiler.semantics.plans import InputError
 
         if task.goal is None:
             return Infeasible("the fast-downward proposer needs a goal (a state to reach); "

@@ -72,7 +72,7 @@ def condition_of(goal: Any) -> X.Expr:
 
 def check_goal(goal: Goal, linked: Any) -> None:
     """Lower the goal once against the device: unknown names are a usage error."""
-    from macoplanner.checker import conditions as C
+    from macoplanner.compiler.semantics import conditions as C
 
     cd = linked.cd
     try:
@@ -83,7 +83,7 @@ def check_goal(goal: Goal, linked: Any) -> None:
 
 
 def goal_holds(goal: Goal, linked: Any, final: list[Any]) -> bool | None:
-    from macoplanner.checker import conditions as C
+    from macoplanner.compiler.semantics import conditions as C
 
     cd = linked.cd
     return C.eval3(C.Lowerer(cd.symbols, cd.units).lower(goal.condition), final)

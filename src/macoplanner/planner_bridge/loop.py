@@ -114,7 +114,7 @@ class Verification:
 
     def __call__(self, plan: Any) -> tuple[Status, Any, bool | None, str, list[str]]:
         """(status, report, goal reached, reason, problems) of one plan."""
-        from macoplanner.checker.plans import InputError
+        from macoplanner.compiler.semantics.plans import InputError
 
         try:
             if plan.device != self.session.device:

@@ -94,7 +94,7 @@ def parse_output(text: str, device: str, linked: Any) -> Any:
     """A model's answer → a validated `Plan`, or `InfeasibleAnswer`; `InvalidOutput` else."""
     from pydantic import ValidationError
 
-    from macoplanner.checker.plans import InputError, normalize, schema_issues
+    from macoplanner.compiler.semantics.plans import InputError, normalize, schema_issues
     from macoplanner.ir_schema.plan import Plan, PlanStep
 
     if not isinstance(text, str) or not text.strip():
@@ -301,7 +301,7 @@ def _ranges(linked: Any, actions: list[Any]) -> list[str]:
             continue
         lo, hi = c.range
         if not lo <= v <= hi:
-            from macoplanner.checker.values import value_text
+            from macoplanner.compiler.semantics.values import value_text
 
             out.append(f"Step{i}: {a.target} is set to {value_text(v, c.unit)}, outside its "
                        f"range [{value_text(lo)}, {value_text(hi)}]{' ' + c.unit if c.unit else ''}")

@@ -24,7 +24,7 @@ from macoplanner.planner_bridge.session import Session
 
 def action_step(action: Any, symbols: Any) -> dict[str, Any]:
     """A normalized checker `Action` → a plan.json step."""
-    from macoplanner.checker.values import json_value
+    from macoplanner.compiler.semantics.values import json_value
 
     p = action.primitive
     if p == "verify":
@@ -48,9 +48,9 @@ def instantiate_plan(session: Session, name: str, goal: Any = None
                      ) -> tuple[Any | None, str | None]:
     """(plan, None) if procedure `name` fits the session's state (and reaches `goal`, a
     `goal.Goal`), else (None, why)."""
-    from macoplanner.checker.plans import InputError
-    from macoplanner.checker.procedures import instantiate
-    from macoplanner.checker.rollout import SpecModelError
+    from macoplanner.compiler.semantics.plans import InputError
+    from macoplanner.compiler.semantics.procedures import instantiate
+    from macoplanner.compiler.semantics.rollout import SpecModelError
     from macoplanner.ir_schema import expr as X
     from macoplanner.ir_schema.plan import Plan
     from macoplanner.planner_bridge.retrieval.state_holds import checker_holds
@@ -135,8 +135,8 @@ class PrerequisiteProposer:
 
     def propose(self, task: ProposalTask, evidence: list[Any], feedback: str | None
                 ) -> Plan | Infeasible:
-        from macoplanner.checker.procedures import instantiate
         from macoplanner.checker.verify import check
+        from macoplanner.compiler.semantics.procedures import instantiate
         from macoplanner.ir_schema import expr as X
         from macoplanner.planner_bridge.goal import goal_holds
 

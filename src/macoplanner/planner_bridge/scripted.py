@@ -22,7 +22,7 @@ from macoplanner.planner_bridge.session import Session
 
 def read_script(paths: Sequence[str]) -> list[tuple[str, Any]]:
     """(path, Plan or text) per file; the checker's `InputError` for unreadable/invalid JSON."""
-    from macoplanner.checker.plans import InputError, Issue, load_plan
+    from macoplanner.compiler.semantics.plans import InputError, Issue, load_plan
 
     out: list[tuple[str, Any]] = []
     for p in paths:

@@ -53,7 +53,7 @@ def state_keys(doc: Any) -> set[str]:
         return set()
     if set(doc) == {"state"} and isinstance(doc["state"], Mapping):
         return set(doc["state"])
-    from macoplanner.checker.abstraction import MEMORY_KEYS
+    from macoplanner.compiler.semantics.abstraction import MEMORY_KEYS
 
     if set(doc) & MEMORY_KEYS:
         keys: set[str] = set()
@@ -117,7 +117,7 @@ class Session:
     def given_state(self) -> dict[str, Any]:
         """The variables the document (or task) fixed, with known values: the plan's
         `initial_state`, and the m_t of the retrieval queries."""
-        from macoplanner.checker.values import UNKNOWN
+        from macoplanner.compiler.semantics.values import UNKNOWN
 
         slots = self.linked.cd.symbols.slots
         return {slots[i].name: self.x0.values[i] for i in sorted(self.x0.explicit)
@@ -125,7 +125,7 @@ class Session:
 
     def state_text(self) -> str:
         """The device status line of the prompts: every variable, unknown ones marked."""
-        from macoplanner.checker.values import UNKNOWN, value_text
+        from macoplanner.compiler.semantics.values import UNKNOWN, value_text
 
         slots = self.linked.cd.symbols.slots
         parts = []
@@ -142,9 +142,9 @@ def open_session(specs: Sequence[str], device: str | None, document: Any,
                  use_cache: bool = True) -> Session:
     """Load the specs, pick the device, abstract the state. Raises the checker's
     `SpecLoadError` / `InputError` for unusable input, `UnknownDevice` for a wrong name."""
-    from macoplanner.checker.abstraction import abstract
-    from macoplanner.checker.cache import SpecLoadError, UnknownDevice, load_devices
     from macoplanner.checker.verify import Verifier
+    from macoplanner.compiler.semantics.abstraction import abstract
+    from macoplanner.compiler.semantics.cache import SpecLoadError, UnknownDevice, load_devices
 
     result = load_ir(specs)
     if not result.ok:

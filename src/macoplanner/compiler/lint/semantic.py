@@ -16,18 +16,24 @@ A device the checker cannot compile is skipped: the static checks report its pro
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from macoplanner.grammar.diagnostics import Diagnostic, sort_key
 from macoplanner.grammar.loader import LoadResult
 
+if TYPE_CHECKING:
+    from macoplanner.compiler.lint.semantic_context import Verifier
 
-def semantic_checks(result: LoadResult) -> list[Diagnostic]:
-    from macoplanner.checker.compiled import CompileError, compile_device
+
+def semantic_checks(result: LoadResult, verify: Verifier) -> list[Diagnostic]:
+    """Every semantic finding of `result`'s devices; `verify` judges the replayed plans."""
     from macoplanner.compiler.lint.context import Lint
     from macoplanner.compiler.lint.semantic_context import DeviceContext
     from macoplanner.compiler.lint.semantic_fsm import check_fsm_guards
     from macoplanner.compiler.lint.semantic_procedures import check_procedures
     from macoplanner.compiler.lint.semantic_rules import check_rules
     from macoplanner.compiler.lint.source import SourceText
+    from macoplanner.compiler.semantics.compiled import CompileError, compile_device
 
     sources = {f: SourceText(f, pf.text) for f, pf in result.files.items()}
     out: list[Diagnostic] = []
@@ -37,7 +43,7 @@ def semantic_checks(result: LoadResult) -> list[Diagnostic]:
         except CompileError:
             continue
         lint = Lint(device, sources)
-        ctx = DeviceContext(device, cd, lint)
+        ctx = DeviceContext(device, cd, lint, verify)
         check_rules(ctx)
         check_fsm_guards(ctx)
         check_procedures(ctx)

@@ -1,18 +1,37 @@
 """What the semantic checks of one device share: the IR, the checker's compiled model, the
-rule DFAs, the typed state space and the letter constraint (built on first use)."""
+rule DFAs, the typed state space and the letter constraint (built on first use).
+
+The verifier itself lives a layer above (`checker`); the lint verb hands it in as `verify`, so
+the replay checks (E061, E065) judge plans exactly as `check` would without this layer
+importing the one above it."""
 
 from __future__ import annotations
 
 import functools
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
-from macoplanner.checker.compiled import CompiledDevice
-from macoplanner.checker.linked import LinkedDevice
 from macoplanner.compiler.lint.context import Lint
 from macoplanner.compiler.lint.source import Where
 from macoplanner.compiler.ltlf import DFA, ast
+from macoplanner.compiler.semantics.abstraction import Abstract
+from macoplanner.compiler.semantics.compiled import CompiledDevice
+from macoplanner.compiler.semantics.findings import Finding
+from macoplanner.compiler.semantics.linked import LinkedDevice
+from macoplanner.compiler.semantics.patterns import Action
 from macoplanner.ir_schema import model as M
+
+
+class Verdict(Protocol):
+    accepted: bool
+    findings: list[Finding]
+
+
+class Verifier(Protocol):
+    """`checker.verify.check`: a plan from a start state → its verdict."""
+
+    def __call__(self, linked: LinkedDevice, actions: list[Action],
+                 x0: Abstract | list[Any]) -> Verdict: ...
 
 
 @dataclass
@@ -20,6 +39,7 @@ class DeviceContext:
     device: M.Device
     cd: CompiledDevice
     lint: Lint
+    verify: Verifier
     linked: LinkedDevice = field(init=False)
     formulas: dict[str, ast.Formula] = field(default_factory=dict)
     dfas: dict[str, DFA] = field(default_factory=dict)

@@ -18,11 +18,11 @@ from __future__ import annotations
 import itertools
 from typing import Any
 
-from macoplanner.checker import conditions as C
-from macoplanner.checker.patterns import match_bits
-from macoplanner.checker.values import value_text
 from macoplanner.compiler.lint.semantic_context import DeviceContext
 from macoplanner.compiler.lint.semantic_letters import vocabulary
+from macoplanner.compiler.semantics import conditions as C
+from macoplanner.compiler.semantics.patterns import match_bits
+from macoplanner.compiler.semantics.values import value_text
 
 
 def check_fsm_guards(ctx: DeviceContext) -> None:

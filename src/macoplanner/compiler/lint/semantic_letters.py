@@ -22,11 +22,11 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from macoplanner.checker import conditions as C
-from macoplanner.checker.compiled import CompiledDevice
-from macoplanner.checker.patterns import Action, match_bits
 from macoplanner.compiler.lint.semantic_z3 import StateSpace, all_valuations
 from macoplanner.compiler.ltlf import bdd_backend, letters
+from macoplanner.compiler.semantics import conditions as C
+from macoplanner.compiler.semantics.compiled import CompiledDevice
+from macoplanner.compiler.semantics.patterns import Action, match_bits
 
 
 def vocabulary(cd: CompiledDevice) -> list[Action]:

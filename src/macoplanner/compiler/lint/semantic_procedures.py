@@ -17,12 +17,12 @@ import itertools
 from collections.abc import Iterator
 from typing import Any
 
-from macoplanner.checker import conditions as C
-from macoplanner.checker.compiled import CompiledDevice
-from macoplanner.checker.testrun import given_document
-from macoplanner.checker.values import fmt_number, value_text
 from macoplanner.compiler.lint.semantic_context import DeviceContext
 from macoplanner.compiler.lint.semantic_z3 import StateSpace, real
+from macoplanner.compiler.semantics import conditions as C
+from macoplanner.compiler.semantics.abstraction import given_document
+from macoplanner.compiler.semantics.compiled import CompiledDevice
+from macoplanner.compiler.semantics.values import fmt_number, value_text
 from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import model as M
 
@@ -37,8 +37,8 @@ def check_procedures(ctx: DeviceContext) -> None:
 def precondition_states(cd: CompiledDevice, space: StateSpace, device: M.Device,
                         proc: M.Procedure) -> Iterator[tuple[str, Any]]:
     """(where the state comes from, Abs() state) for each state the procedure starts from."""
-    from macoplanner.checker.abstraction import abstract
-    from macoplanner.checker.plans import InputError
+    from macoplanner.compiler.semantics.abstraction import abstract
+    from macoplanner.compiler.semantics.plans import InputError
 
     tests = [t for t in device.tests if t.run == proc.name and t.expect == "accepted"]
     for t in tests:
@@ -130,14 +130,13 @@ def _round_numbers(cd: CompiledDevice, lowered: Any, x: list[Any],
 
 def _judge(ctx: DeviceContext, proc: M.Procedure, label: str, x0: Any) -> bool:
     """Report E065 if the procedure run from `x0` is rejected; True if reported."""
-    from macoplanner.checker.plans import InputError
-    from macoplanner.checker.procedures import instantiate
-    from macoplanner.checker.rollout import SpecModelError
-    from macoplanner.checker.verify import check
+    from macoplanner.compiler.semantics.plans import InputError
+    from macoplanner.compiler.semantics.procedures import instantiate
+    from macoplanner.compiler.semantics.rollout import SpecModelError
 
     try:
         inst = instantiate(ctx.linked, ctx.device, proc.name, list(x0.values))
-        result = check(ctx.linked, inst.actions, x0)
+        result = ctx.verify(ctx.linked, inst.actions, x0)
     except (InputError, SpecModelError, KeyError):
         return False
     if result.accepted:

@@ -199,11 +199,10 @@ def _where(item: M.Item) -> str:
 def _spec_satisfiable(ctx: DeviceContext, rules: list[M.Rule]) -> None:
     if not rules:
         return
-    from macoplanner.checker.abstraction import abstract
-    from macoplanner.checker.verify import check
+    from macoplanner.compiler.semantics.abstraction import abstract
 
     x0 = abstract(ctx.cd).values
-    if check(ctx.linked, [], x0).accepted:
+    if ctx.verify(ctx.linked, [], x0).accepted:
         return
     first = ctx.letters.at_state(x0) & ctx.letters.constraint
     rest = ctx.letters.constraint

@@ -25,7 +25,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-from macoplanner.checker.compiled import CompiledDevice
+from macoplanner.compiler.semantics.compiled import CompiledDevice
 
 Affine = tuple[float, float]
 FLIP = {"==": "==", "!=": "!=", "<": ">", "<=": ">=", ">": "<", ">=": "<="}
@@ -175,7 +175,7 @@ def focus(cd: CompiledDevice, roots: Iterable[tuple[Any, ...]], slots: Iterable[
     automatic transition its trigger), and the conditions involved. Slots outside it cannot
     change the truth of any root condition, whatever they hold, so an exploration may forget
     them; thresholds only come from the conditions involved."""
-    from macoplanner.checker.conditions import deps
+    from macoplanner.compiler.semantics.conditions import deps
 
     roots = list(roots)
     need: set[int] = set(slots)

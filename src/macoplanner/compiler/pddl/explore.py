@@ -24,14 +24,14 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-from macoplanner.checker import fsm
-from macoplanner.checker.compiled import CompiledDevice
-from macoplanner.checker.conditions import NO_ACTION, compile_function
-from macoplanner.checker.linked import LinkedDevice, Product
-from macoplanner.checker.patterns import Action
-from macoplanner.checker.rollout import rollout
 from macoplanner.compiler.pddl.abstraction import Numbers, analyse, focus
 from macoplanner.compiler.pddl.grounding import Ground, duration, ground_actions, wait_rates
+from macoplanner.compiler.semantics import fsm
+from macoplanner.compiler.semantics.compiled import CompiledDevice
+from macoplanner.compiler.semantics.conditions import NO_ACTION, compile_function
+from macoplanner.compiler.semantics.linked import LinkedDevice, Product
+from macoplanner.compiler.semantics.patterns import Action
+from macoplanner.compiler.semantics.rollout import rollout
 
 #: `--rules`: which kinds of constraint a task enforces.
 LEVELS: dict[str, frozenset[str]] = {

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from macoplanner.checker.values import fmt_number
 from macoplanner.compiler.pddl.explore import Exploration
 from macoplanner.compiler.pddl.formulas import (
     FALSE,
@@ -27,6 +26,7 @@ from macoplanner.compiler.pddl.formulas import (
 )
 from macoplanner.compiler.pddl.grounding import pddl_name, value_word
 from macoplanner.compiler.pddl.learn import Vector
+from macoplanner.compiler.semantics.values import fmt_number
 
 
 def _value_sort_key(v: Any) -> tuple[int, Any]:
@@ -82,7 +82,7 @@ def features(ex: Exploration) -> tuple[list[Feature], list[Vector], dict[str, An
 def _goal_values(ex: Exploration) -> dict[int, set[Any]]:
     """Values the goal needs that no explored state has (so that the goal still reads as a
     condition on named predicates where it is unreachable): one per unsatisfied atom."""
-    from macoplanner.checker.conditions import eval3
+    from macoplanner.compiler.semantics.conditions import eval3
 
     out: dict[int, set[Any]] = {}
     if ex.goal is None:
@@ -135,7 +135,7 @@ def _with(s: list[Any], i: int, v: Any) -> list[Any]:
 def goal_formula(ex: Exploration, feats: list[Feature], cond: tuple[Any, ...]) -> Formula:
     """The task's goal over the predicates, translated atom by atom (not learned): a
     comparison becomes the feature's values that satisfy it."""
-    from macoplanner.checker.conditions import eval3
+    from macoplanner.compiler.semantics.conditions import eval3
 
     by_slot = {f.index: f for f in feats if f.kind == "slot"}
     x0 = list(ex.nodes[0].values)
@@ -150,7 +150,7 @@ def goal_formula(ex: Exploration, feats: list[Feature], cond: tuple[Any, ...]) -
             return conj([tr(x) for x in c[1]])
         if tag == "or":
             return disj([tr(x) for x in c[1]])
-        from macoplanner.checker.conditions import deps
+        from macoplanner.compiler.semantics.conditions import deps
 
         slots = sorted(deps(c))  # a fixed slot (no feature) keeps its one value
         free = [(i, by_slot[i]) for i in slots if i in by_slot]

@@ -24,11 +24,11 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from macoplanner.checker.compiled import CompiledDevice
-from macoplanner.checker.linked import View
-from macoplanner.checker.patterns import Action, matches
-from macoplanner.checker.values import fmt_number
 from macoplanner.compiler.pddl.abstraction import AT_OPS, FLIP, PAST_OPS, Numbers, collect
+from macoplanner.compiler.semantics.compiled import CompiledDevice
+from macoplanner.compiler.semantics.linked import View
+from macoplanner.compiler.semantics.patterns import Action, matches
+from macoplanner.compiler.semantics.values import fmt_number
 
 _UNIT_WORDS = {"%": "pct", "degC": "degc", "degF": "degf"}
 

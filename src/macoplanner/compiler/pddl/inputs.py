@@ -21,7 +21,7 @@ class Unusable(Exception):
 
 
 def usage(message: str, code: str = "E101", file: str = "<command line>") -> Unusable:
-    from macoplanner.checker.plans import InputError, Issue
+    from macoplanner.compiler.semantics.plans import InputError, Issue
 
     return Unusable(InputError([Issue(code, message)], file))
 
@@ -30,9 +30,9 @@ def device(specs: list[str], name: str, *, where: tuple[str, str | None] | None 
            use_cache: bool = True) -> Any:
     """The device handle (`loading.DeviceHandle`); `where` = (file, text) of the document
     that named the device, for the error location."""
-    from macoplanner.checker.cache import SpecLoadError, UnknownDevice
-    from macoplanner.checker.plans import InputError, Issue, _guess
     from macoplanner.compiler.pddl.loading import load_device
+    from macoplanner.compiler.semantics.cache import SpecLoadError, UnknownDevice
+    from macoplanner.compiler.semantics.plans import InputError, Issue, _guess
 
     try:
         return load_device(specs, name, use_cache=use_cache)
@@ -47,8 +47,8 @@ def device(specs: list[str], name: str, *, where: tuple[str, str | None] | None 
 
 
 def task(path: str) -> tuple[Any, str]:
-    from macoplanner.checker.plans import InputError
     from macoplanner.compiler.pddl.task import load_task
+    from macoplanner.compiler.semantics.plans import InputError
 
     try:
         return load_task(path)
@@ -58,8 +58,8 @@ def task(path: str) -> tuple[Any, str]:
 
 def resolve(handle: Any, initial_state: dict[str, Any], goal: Any, file: str | None,
             text: str | None) -> Any:
-    from macoplanner.checker.plans import InputError
     from macoplanner.compiler.pddl.task import resolve as _resolve
+    from macoplanner.compiler.semantics.plans import InputError
 
     try:
         return _resolve(handle.linked, initial_state, goal)
@@ -81,7 +81,7 @@ def load(specs: list[str], task_path: str | None, device_name: str | None = None
         if device_name is None:
             device_name = loaded.device
         elif loaded.device != device_name:
-            from macoplanner.checker.plans import InputError, Issue
+            from macoplanner.compiler.semantics.plans import InputError, Issue
 
             raise Unusable(InputError([Issue(
                 "E102", f"the task is for device '{loaded.device}', but --device says "
@@ -94,7 +94,7 @@ def load(specs: list[str], task_path: str | None, device_name: str | None = None
 
 
 def print_unusable(e: Unusable, fmt: str) -> None:
-    from macoplanner.checker.cache import SpecLoadError
+    from macoplanner.compiler.semantics.cache import SpecLoadError
     from macoplanner.grammar.diagnostics import render_human, render_json
 
     err = e.error

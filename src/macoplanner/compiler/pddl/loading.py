@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from macoplanner.checker.linked import LinkedDevice
+from macoplanner.compiler.semantics.linked import LinkedDevice
 
 
 @dataclass
@@ -28,8 +28,8 @@ class DeviceHandle:
 def load_device(specs: list[str] | str, device: str, *, use_cache: bool = True
                 ) -> DeviceHandle:
     """Raises the checker's `SpecLoadError` / `UnknownDevice` for unusable specs."""
-    from macoplanner.checker.cache import load_devices
     from macoplanner.compiler.pddl.grounding import needs_rotation_values
+    from macoplanner.compiler.semantics.cache import load_devices
 
     paths = [specs] if isinstance(specs, str | Path) else list(specs)
     cd = load_devices([str(p) for p in paths], only=device, use_cache=use_cache)[device]

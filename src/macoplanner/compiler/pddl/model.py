@@ -30,9 +30,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from macoplanner.checker.patterns import match_bits
-from macoplanner.checker.rollout import rollout
-from macoplanner.checker.values import fmt_number
 from macoplanner.compiler.pddl.explore import Constraint, Exploration
 from macoplanner.compiler.pddl.features import features, goal_formula
 from macoplanner.compiler.pddl.formulas import (
@@ -46,6 +43,9 @@ from macoplanner.compiler.pddl.formulas import (
 )
 from macoplanner.compiler.pddl.grounding import pddl_name
 from macoplanner.compiler.pddl.learn import Cube, Vector, holds, separate
+from macoplanner.compiler.semantics.patterns import match_bits
+from macoplanner.compiler.semantics.rollout import rollout
+from macoplanner.compiler.semantics.values import fmt_number
 
 #: Above this many operators (the product of the disjunctions in an action's preconditions,
 #: which a planner's grounder multiplies out) an action's precondition is written as the

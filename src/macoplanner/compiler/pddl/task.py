@@ -13,9 +13,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from macoplanner.checker.linked import LinkedDevice
-from macoplanner.checker.plans import InputError, Issue, read_json, schema_issues
-from macoplanner.checker.values import UNKNOWN, fmt_number
+from macoplanner.compiler.semantics.linked import LinkedDevice
+from macoplanner.compiler.semantics.plans import InputError, Issue, read_json, schema_issues
+from macoplanner.compiler.semantics.values import UNKNOWN, fmt_number
 
 
 @dataclass(frozen=True)
@@ -64,7 +64,7 @@ def resolve(linked: LinkedDevice, initial_state: dict[str, Any],
             goal: dict[str, Any] | str | None) -> ResolvedTask:
     """x0 = Abs(initial_state) (every value must be known: a plan cannot be searched from an
     unknown state) and the goal lowered to the checker's conditions."""
-    from macoplanner.checker.abstraction import abstract
+    from macoplanner.compiler.semantics.abstraction import abstract
 
     cd = linked.cd
     x = abstract(cd, initial_state)
@@ -86,7 +86,7 @@ def resolve(linked: LinkedDevice, initial_state: dict[str, Any],
 
 
 def _lower(linked: LinkedDevice, text: str, path: tuple[str, ...]) -> tuple[Any, ...]:
-    from macoplanner.checker.conditions import Lowerer, LowerError
+    from macoplanner.compiler.semantics.conditions import Lowerer, LowerError
     from macoplanner.grammar.diagnostics import SpecError
     from macoplanner.grammar.parser import parse_condition
     from macoplanner.ir_schema import expr as X

@@ -16,7 +16,7 @@ import random
 from dataclasses import dataclass
 from typing import Any
 
-from macoplanner.checker.values import fmt_number
+from macoplanner.compiler.semantics.values import fmt_number
 
 
 @dataclass(frozen=True)
@@ -48,9 +48,9 @@ def _scalar(v: Any) -> Any:
 
 def procedure_tasks(device: Any, linked: Any) -> list[TaskSpec]:
     """One task per procedure with a `post` (IR `device`, its linked compiled model)."""
-    from macoplanner.checker import conditions as C
-    from macoplanner.checker.abstraction import abstract, forced
-    from macoplanner.checker.procedures import instantiate
+    from macoplanner.compiler.semantics import conditions as C
+    from macoplanner.compiler.semantics.abstraction import abstract, forced
+    from macoplanner.compiler.semantics.procedures import instantiate
     from macoplanner.ir_schema import expr as X
 
     cd = linked.cd

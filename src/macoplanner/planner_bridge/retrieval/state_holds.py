@@ -19,7 +19,7 @@ Holds = Callable[[X.Expr], bool | None]
 
 def checker_holds(linked: Any, values: list[Any]) -> Holds:
     """A `holds(expr)` over the abstract state `values` of the checker's `LinkedDevice`."""
-    from macoplanner.checker import conditions as C
+    from macoplanner.compiler.semantics import conditions as C
 
     cd = linked.cd
     lowerer = C.Lowerer(cd.symbols, cd.units)

@@ -16,12 +16,12 @@ from __future__ import annotations
 import itertools
 from typing import Any
 
-from macoplanner.checker import conditions as C
-from macoplanner.checker.conditions import NO_ACTION
-from macoplanner.checker.findings import Finding, Findings, unknown_clause, unknown_names
-from macoplanner.checker.linked import View
-from macoplanner.checker.rollout import Rollout
-from macoplanner.checker.values import UNKNOWN
+from macoplanner.compiler.semantics import conditions as C
+from macoplanner.compiler.semantics.conditions import NO_ACTION
+from macoplanner.compiler.semantics.findings import Finding, Findings, unknown_clause, unknown_names
+from macoplanner.compiler.semantics.linked import View
+from macoplanner.compiler.semantics.rollout import Rollout
+from macoplanner.compiler.semantics.values import UNKNOWN
 
 
 def mode_name(f: Any, m: int | None) -> str:
@@ -218,7 +218,7 @@ def _judge(view: View, f: Any, j: int, st: Any, ai: int | None, before: list[Any
         if v is None:
             unknown = t
     if unknown is not None:
-        from macoplanner.checker.conditions import deps
+        from macoplanner.compiler.semantics.conditions import deps
 
         names = unknown_names(sym, before, deps(view.linked.cd.conds[unknown.guard]))
         why = unknown_clause(names, reasons) if names else "a value is unknown"

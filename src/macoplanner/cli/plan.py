@@ -81,8 +81,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"error: {e}", file=sys.stderr)
         return EXIT_INPUT
     except Exception as e:
-        from macoplanner.checker.cache import SpecLoadError
-        from macoplanner.checker.plans import InputError
+        from macoplanner.compiler.semantics.cache import SpecLoadError
+        from macoplanner.compiler.semantics.plans import InputError
 
         if isinstance(e, InputError | SpecLoadError):
             _print_diagnostics(e)
@@ -99,7 +99,7 @@ def run(args: argparse.Namespace) -> int:
 def _print_diagnostics(e: Any) -> None:
     import sys
 
-    from macoplanner.checker.cache import SpecLoadError
+    from macoplanner.compiler.semantics.cache import SpecLoadError
     from macoplanner.grammar.diagnostics import render_human
 
     if isinstance(e, SpecLoadError):
@@ -135,7 +135,7 @@ def _read_goal(arg: str | None) -> tuple[Any, str | None, dict[str, Any]]:
     if arg.endswith(".json") or Path(arg).is_file():
         from pydantic import ValidationError
 
-        from macoplanner.checker.plans import InputError, Issue, read_json, schema_issues
+        from macoplanner.compiler.semantics.plans import InputError, Issue, read_json, schema_issues
         from macoplanner.ir_schema.plan import Task
 
         text, obj = read_json(arg)
@@ -156,8 +156,8 @@ def _read_goal(arg: str | None) -> tuple[Any, str | None, dict[str, Any]]:
 def _run(args: argparse.Namespace) -> int:
     import sys
 
-    from macoplanner.checker.cache import UnknownDevice
-    from macoplanner.checker.plans import read_json
+    from macoplanner.compiler.semantics.cache import UnknownDevice
+    from macoplanner.compiler.semantics.plans import read_json
     from macoplanner.planner_bridge.goal import Goal, GoalError, check_goal
 
     _check_args(args)

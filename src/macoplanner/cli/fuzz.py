@@ -65,7 +65,7 @@ def _run(args: argparse.Namespace) -> int:
     import sys
     import time
 
-    from macoplanner.checker.compiled import CompileError, compile_device
+    from macoplanner.compiler.semantics.compiled import CompileError, compile_device
     from macoplanner.grammar.diagnostics import render_human
     from macoplanner.grammar.loader import load_spec
 

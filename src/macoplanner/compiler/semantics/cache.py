@@ -19,10 +19,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from macoplanner.checker.compiled import CompiledDevice
+from macoplanner.compiler.semantics.compiled import CompiledDevice
 
 FORMAT = 7
-_PKG = Path(__file__).resolve().parent.parent  # src/macoplanner
+_PKG = Path(__file__).resolve().parents[2]  # src/macoplanner
 
 
 class SpecLoadError(Exception):
@@ -50,17 +50,14 @@ def cache_dir() -> Path:
 
 
 def _code_fingerprint() -> str:
+    """The code a compiled model depends on: the lowering, the LTLf engine, parser and IR."""
     h = hashlib.blake2b(digest_size=16)
-    for folder, pattern in (("checker", "*.py"), ("compiler/ltlf", "*.py"),
-                            ("grammar", "*.py"), ("grammar", "*.lark"), ("ir_schema", "*.py")):
+    for folder, pattern in (("compiler/semantics", "*.py"), ("compiler/ltlf", "*.py"),
+                            ("grammar", "*.py"), ("grammar", "*.lark"), ("ir_schema", "*.py"),
+                            ("compiler", "symbols.py"), ("compiler/lint", "types.py")):
         for p in sorted((_PKG / folder).glob(pattern)):
             st = p.stat()
-            h.update(f"{p.name}:{st.st_size}:{st.st_mtime_ns};".encode())
-    for extra in ("compiler/symbols.py", "compiler/lint/types.py"):
-        p = _PKG / extra
-        if p.exists():
-            st = p.stat()
-            h.update(f"{extra}:{st.st_size}:{st.st_mtime_ns};".encode())
+            h.update(f"{folder}/{p.name}:{st.st_size}:{st.st_mtime_ns};".encode())
     return h.hexdigest()
 
 
@@ -143,7 +140,7 @@ def load_devices(specs: str | Path | list[str | Path], *, only: str | None = Non
 
 def _compile(paths: list[Path], only: str | None
              ) -> tuple[dict[str, CompiledDevice], list[str], dict[str, str]]:
-    from macoplanner.checker.compiled import CompileError, compile_device
+    from macoplanner.compiler.semantics.compiled import CompileError, compile_device
     from macoplanner.grammar.loader import load_spec
 
     result = load_spec([str(p) for p in paths])

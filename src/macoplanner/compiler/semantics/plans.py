@@ -15,9 +15,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from macoplanner.checker.jsonpos import locate, path_text
-from macoplanner.checker.linked import LinkedDevice
-from macoplanner.checker.patterns import Action
+from macoplanner.compiler.semantics.jsonpos import locate, path_text
+from macoplanner.compiler.semantics.linked import LinkedDevice
+from macoplanner.compiler.semantics.patterns import Action
 
 JsonPath = tuple[str | int, ...]
 
@@ -282,7 +282,7 @@ def verify_condition(linked: LinkedDevice, condition: Any, path: JsonPath) -> st
                                     cpath, d.help)]) from None
     else:
         expr = condition
-    from macoplanner.checker.conditions import Lowerer, LowerError
+    from macoplanner.compiler.semantics.conditions import Lowerer, LowerError
     from macoplanner.ir_schema import expr as X
 
     text = X.to_text(expr)

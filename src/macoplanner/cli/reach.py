@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
         inputs.print_unusable(e, args.format)
         return EXIT_INPUT
     except Exception as e:
-        from macoplanner.compiler.pddl.refine import Disagreement
+        from macoplanner.planner_bridge.refine import Disagreement
 
         if isinstance(e, Disagreement):
             _print_disagreement(e)
@@ -58,8 +58,9 @@ def _run(args: argparse.Namespace) -> int:
     import sys
     from pathlib import Path
 
-    from macoplanner.compiler.pddl import diagnose, inputs
+    from macoplanner.compiler.pddl import inputs
     from macoplanner.compiler.pddl.explore import MAX_NODES, AbstractionTooLarge
+    from macoplanner.planner_bridge import diagnose
     from macoplanner.planner_bridge import fast_downward as fdp
 
     handle, resolved = inputs.load(args.specs, args.task, use_cache=not args.no_cache)
@@ -144,7 +145,7 @@ def human(handle: Any, resolved: Any, sol: Any, diag: Any) -> str:
 
 
 def _v(v: Any) -> str:
-    from macoplanner.checker.values import value_text
+    from macoplanner.compiler.semantics.values import value_text
 
     return value_text(v)
 

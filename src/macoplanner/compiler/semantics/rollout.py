@@ -27,17 +27,17 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from macoplanner.checker.conditions import NO_ACTION
-from macoplanner.checker.findings import (
+from macoplanner.compiler.semantics.conditions import NO_ACTION
+from macoplanner.compiler.semantics.findings import (
     Finding,
     Findings,
     assignments,
     unknown_clause,
     unknown_names,
 )
-from macoplanner.checker.linked import StepPlan, View
-from macoplanner.checker.patterns import Action
-from macoplanner.checker.values import UNKNOWN, value_text
+from macoplanner.compiler.semantics.linked import StepPlan, View
+from macoplanner.compiler.semantics.patterns import Action
+from macoplanner.compiler.semantics.values import UNKNOWN, value_text
 
 MAX_AUTO_FIRINGS = 100
 _MISSING = object()
@@ -363,7 +363,7 @@ def _safety(out: Findings, sym: Any, k: int, s: list[Any], p: StepPlan, clause: 
 
 def _verify(out: Findings, sym: Any, k: int, s: list[Any], p: StepPlan, v: Any, view: View,
             reasons: dict[str, str]) -> None:
-    from macoplanner.checker.conditions import deps
+    from macoplanner.compiler.semantics.conditions import deps
 
     cond_text = p.action.condition or ""
     rid = f"verify:{cond_text}"

@@ -32,9 +32,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from macoplanner.checker.symtab import Symbols
-from macoplanner.checker.unitconv import UnitTable
-from macoplanner.checker.values import UNKNOWN
+from macoplanner.compiler.semantics.symtab import Symbols
+from macoplanner.compiler.semantics.unitconv import UnitTable
+from macoplanner.compiler.semantics.values import UNKNOWN
 
 LCond = tuple[Any, ...]
 Term = tuple[Any, ...]

@@ -42,9 +42,9 @@ def _run(args: argparse.Namespace) -> int:
     import json
     import sys
 
-    from macoplanner.checker.compiled import CompileError, compile_device
-    from macoplanner.checker.linked import LinkedDevice
     from macoplanner.checker.testrun import run_device
+    from macoplanner.compiler.semantics.compiled import CompileError, compile_device
+    from macoplanner.compiler.semantics.linked import LinkedDevice
     from macoplanner.grammar.diagnostics import render_human
     from macoplanner.grammar.loader import load_spec
 

@@ -14,8 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from macoplanner.checker import conditions as C
-from macoplanner.checker.compiled import (
+from macoplanner.compiler.semantics import conditions as C
+from macoplanner.compiler.semantics.compiled import (
     ActionRuleC,
     AutoC,
     CompiledDevice,
@@ -26,8 +26,8 @@ from macoplanner.checker.compiled import (
     SafetyC,
     TransC,
 )
-from macoplanner.checker.patterns import Action, match_bits
-from macoplanner.checker.values import UNKNOWN
+from macoplanner.compiler.semantics.patterns import Action, match_bits
+from macoplanner.compiler.semantics.values import UNKNOWN
 
 CondFn = Callable[[list[Any], tuple[Any, ...]], Any]
 Guarded = tuple[CondFn | None, TransC]
@@ -226,7 +226,7 @@ class View:
         written = frozenset((builtin[0],)) if builtin is not None else frozenset()
         fx = None
         if effects and not self.three_valued:
-            from macoplanner.checker.effectcode import compile_effects
+            from macoplanner.compiler.semantics.effectcode import compile_effects
 
             fx = compile_effects([(e.slot, e.op, e.value,
                                    cd.conds[e.when] if e.when is not None else None)

@@ -74,8 +74,10 @@ def _semantic(result: Any) -> list[Diagnostic]:
     """The semantic layer, if installed (another module; see `lint/__init__.py`)."""
     if importlib.util.find_spec(SEMANTIC_MODULE) is None:
         return []
+    from macoplanner.checker.verify import check
+
     module = importlib.import_module(SEMANTIC_MODULE)
-    return list(module.semantic_checks(result))
+    return list(module.semantic_checks(result, verify=check))
 
 
 def explain_code(code: str) -> int:

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 from typing import Any, NamedTuple
 
-from macoplanner.checker.symtab import Symbols
-from macoplanner.checker.unitconv import UnitTable
-from macoplanner.checker.values import fmt_number, value_text
+from macoplanner.compiler.semantics.symtab import Symbols
+from macoplanner.compiler.semantics.unitconv import UnitTable
+from macoplanner.compiler.semantics.values import fmt_number, value_text
 
 # (primitive, target kind, target, value kind, value): target kind is "none" (no argument
 # list), "name", "any" (`*`) or "kind" (`any button`); value kind "none", "any" (`*`),

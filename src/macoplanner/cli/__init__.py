@@ -19,13 +19,13 @@ class UsageError(Exception):
 
 
 def _lint(args: argparse.Namespace) -> int:
-    from macoplanner.compiler.lint.command import run_lint
+    from macoplanner.cli.lint import run_lint
 
     return run_lint(args)
 
 
 def _fmt(args: argparse.Namespace) -> int:
-    from macoplanner.compiler.fmt.command import run_fmt
+    from macoplanner.cli.fmt import run_fmt
 
     return run_fmt(args)
 
@@ -62,13 +62,13 @@ def _fmt_arguments(p: argparse.ArgumentParser) -> None:
 VERBS: dict[str, tuple[str | Callable[[argparse.ArgumentParser], None], str]] = {
     "lint": (_lint_arguments, "parse spec files and run all static and semantic checks"),
     "fmt": (_fmt_arguments, "canonical formatting of spec files"),
-    "test": ("macoplanner.checker.spec_tests", "run the tests written inside spec files"),
-    "check": ("macoplanner.checker.command", "verify a plan against the specs"),
-    "ltl": ("macoplanner.compiler.ltlf.cli", "the LTLf engine: DFAs, trace checks, sat, equiv"),
-    "export": ("macoplanner.compiler.pddl.command", "export the PDDL domain and problem"),
-    "reach": ("macoplanner.planner_bridge.reach", "Fast Downward reachability diagnosis"),
-    "plan": ("macoplanner.planner_bridge.command", "propose, verify and repair a plan"),
-    "fuzz": ("macoplanner.checker.fuzz", "differential fuzzing of the verifier"),
+    "test": ("macoplanner.cli.test", "run the tests written inside spec files"),
+    "check": ("macoplanner.cli.check", "verify a plan against the specs"),
+    "ltl": ("macoplanner.cli.ltl", "the LTLf engine: DFAs, trace checks, sat, equiv"),
+    "export": ("macoplanner.cli.export", "export the PDDL domain and problem"),
+    "reach": ("macoplanner.cli.reach", "Fast Downward reachability diagnosis"),
+    "plan": ("macoplanner.cli.plan", "propose, verify and repair a plan"),
+    "fuzz": ("macoplanner.cli.fuzz", "differential fuzzing of the verifier"),
 }
 
 

@@ -18,9 +18,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from macoplanner.checker.patterns import Action
-from macoplanner.compiler.pddl import refine
 from macoplanner.compiler.pddl.explore import constraints_of
+from macoplanner.compiler.semantics.patterns import Action
+from macoplanner.planner_bridge import refine
 
 MAX_SIZE = 3
 MAX_CHECKS = 80

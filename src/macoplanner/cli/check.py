@@ -57,9 +57,9 @@ class _Unusable(Exception):
 def _run(args: argparse.Namespace) -> int:
     import sys
 
-    from macoplanner.checker import plans
-    from macoplanner.checker.cache import SpecLoadError, UnknownDevice, load_devices
-    from macoplanner.checker.plans import InputError, Issue
+    from macoplanner.compiler.semantics import plans
+    from macoplanner.compiler.semantics.cache import SpecLoadError, UnknownDevice, load_devices
+    from macoplanner.compiler.semantics.plans import InputError, Issue
 
     try:
         plan, plan_text = plans.load_plan(args.plan)
@@ -70,14 +70,14 @@ def _run(args: argparse.Namespace) -> int:
         try:
             devices = load_devices(args.specs, only=plan.device, use_cache=not args.no_cache)
         except UnknownDevice as e:
-            from macoplanner.checker.plans import _guess
+            from macoplanner.compiler.semantics.plans import _guess
 
             listing = ", ".join(e.available) or "none"
             raise InputError([Issue("E102", f"no device '{e.name}' in {', '.join(args.specs)} "
                                     f"(devices: {listing})", ("device",),
                                     _guess(e.name, e.available))], args.plan, plan_text) from None
         cd = devices[plan.device]
-        from macoplanner.checker.linked import LinkedDevice
+        from macoplanner.compiler.semantics.linked import LinkedDevice
 
         linked = LinkedDevice(cd)
         try:
@@ -87,8 +87,8 @@ def _run(args: argparse.Namespace) -> int:
         x0 = _initial(cd, plan, args, plan_text)
     except (InputError, SpecLoadError) as e:
         raise _Unusable(e) from None
-    from macoplanner.checker.rollout import SpecModelError
     from macoplanner.checker.verify import check
+    from macoplanner.compiler.semantics.rollout import SpecModelError
 
     try:
         result = check(linked, actions, x0)
@@ -115,9 +115,9 @@ def _run(args: argparse.Namespace) -> int:
 def _initial(cd: object, plan: object, args: argparse.Namespace, plan_text: str) -> object:
     """Abs() of the plan's initial_state and the --state document; errors located in the
     file they come from."""
-    from macoplanner.checker import plans
-    from macoplanner.checker.abstraction import abstract
-    from macoplanner.checker.plans import InputError
+    from macoplanner.compiler.semantics import plans
+    from macoplanner.compiler.semantics.abstraction import abstract
+    from macoplanner.compiler.semantics.plans import InputError
 
     doc = None
     state_text = None
@@ -135,7 +135,7 @@ def _initial(cd: object, plan: object, args: argparse.Namespace, plan_text: str)
 def _print_input_error(e: Exception, fmt: str) -> None:
     import sys
 
-    from macoplanner.checker.cache import SpecLoadError
+    from macoplanner.compiler.semantics.cache import SpecLoadError
     from macoplanner.grammar.diagnostics import render_human, render_json, render_sarif
 
     if isinstance(e, SpecLoadError):

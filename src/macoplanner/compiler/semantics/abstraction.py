@@ -23,10 +23,17 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from macoplanner.checker import conditions as C
-from macoplanner.checker.compiled import CompiledDevice
-from macoplanner.checker.plans import InputError, Issue, JsonPath, _guess, _number, schema_issues
-from macoplanner.checker.values import UNKNOWN, value_text
+from macoplanner.compiler.semantics import conditions as C
+from macoplanner.compiler.semantics.compiled import CompiledDevice
+from macoplanner.compiler.semantics.plans import (
+    InputError,
+    Issue,
+    JsonPath,
+    _guess,
+    _number,
+    schema_issues,
+)
+from macoplanner.compiler.semantics.values import UNKNOWN, fmt_number, value_text
 
 STALE_AFTER_S = 5.0
 CONFIDENCE_FLOOR = 0.5
@@ -276,3 +283,18 @@ def _apply_memory(b: _Builder, mem: Any, now: float | None) -> None:
                                   ("mode",), _guess(mem.mode, sym.modes)))
         elif doubt("mode", ()) is None:
             b.observed.append((f"the mode is {mem.mode}", sym.modes[mem.mode], True, ("mode",)))
+
+
+def given_document(test: Any) -> dict[str, Any]:
+    """A test's `given` as an initial-state document (what Abs() reads)."""
+    from macoplanner.ir_schema import expr as X
+
+    out: dict[str, Any] = {}
+    for k, v in test.given.items():
+        if isinstance(v, X.Ref):
+            out[k] = v.name
+        elif isinstance(v, X.BoolLit):
+            out[k] = v.value
+        else:
+            out[k] = fmt_number(v.value) + (f" {v.unit}" if v.unit else "")
+    return out

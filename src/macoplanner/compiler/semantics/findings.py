@@ -12,8 +12,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
-from macoplanner.checker.symtab import Source, Symbols
-from macoplanner.checker.values import UNKNOWN, value_text
+from macoplanner.compiler.semantics.symtab import Source, Symbols
+from macoplanner.compiler.semantics.values import UNKNOWN, value_text
 
 KIND_ORDER = {"precondition": 0, "safety": 1, "parameter": 2, "verify": 3, "fsm": 4, "ltl": 5}
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from macoplanner.checker.conditions import python_source, term_source
+from macoplanner.compiler.semantics.conditions import python_source, term_source
 
 
 def source(name: str, effects: Sequence[tuple[int, str, Any, Any]],

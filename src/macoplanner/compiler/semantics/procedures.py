@@ -16,12 +16,12 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from macoplanner.checker import conditions as C
-from macoplanner.checker.linked import LinkedDevice
-from macoplanner.checker.patterns import Action
-from macoplanner.checker.plans import normalize_call
-from macoplanner.checker.rollout import rollout
-from macoplanner.checker.values import UNKNOWN
+from macoplanner.compiler.semantics import conditions as C
+from macoplanner.compiler.semantics.linked import LinkedDevice
+from macoplanner.compiler.semantics.patterns import Action
+from macoplanner.compiler.semantics.plans import normalize_call
+from macoplanner.compiler.semantics.rollout import rollout
+from macoplanner.compiler.semantics.values import UNKNOWN
 
 MAX_STEPS = 500
 MAX_DEPTH = 8

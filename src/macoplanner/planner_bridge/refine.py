@@ -21,8 +21,6 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
-from macoplanner.checker.linked import LinkedDevice
-from macoplanner.checker.patterns import Action
 from macoplanner.compiler.pddl.explore import (
     MAX_NODES,
     Exploration,
@@ -30,6 +28,8 @@ from macoplanner.compiler.pddl.explore import (
     explore_task,
     shortest_path,
 )
+from macoplanner.compiler.semantics.linked import LinkedDevice
+from macoplanner.compiler.semantics.patterns import Action
 
 MAX_ROUNDS = 64
 
@@ -55,7 +55,7 @@ class Outcome:
 
 
 def holds(cond: tuple[Any, ...], state: list[Any]) -> bool:
-    from macoplanner.checker.conditions import eval3
+    from macoplanner.compiler.semantics.conditions import eval3
 
     return eval3(cond, state) is True
 
