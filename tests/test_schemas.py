@@ -2,13 +2,15 @@
 
 Round trips: random documents (tests/strategies.py) → JSON → valid under the committed
 schema → parsed back equal. Invalid documents (unknown keys, wrong types, missing fields) are
-rejected by both. The examples of DESIGN.md §5 validate.
+rejected by both. The annotated examples of docs/formats.md validate, and the documents a
+user writes among them are usable on the shipped specs.
 """
 
 from __future__ import annotations
 
 import json
 import re
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -157,64 +159,150 @@ def test_invalid_documents_are_rejected_by_both(stem: str, doc: dict[str, Any]) 
         generate.MODELS[stem].model_validate_json(json.dumps(doc))
 
 
-# ------------------------------------------------------------------ DESIGN.md §5 examples
+# ------------------------------------------------------------------ docs/formats.md examples
 
-DESIGN_EXAMPLES: dict[str, dict[str, Any]] = {
-    "plan": {
-        "device": "generator",
-        "initial_state": {"engine": "RUNNING", "load": "ON"},
-        "steps": [
-            {"action": "toggle", "target": "LOAD_SWITCH", "value": "OFF"},
-            {"action": "press", "target": "OFF_BUTTON"},
-            {"action": "verify", "condition": "LED_ON == OFF"},
-        ],
-    },
-    "check_report": {
-        "verdict": "rejected",
-        "device": "generator",
-        "violations": [
-            {"kind": "ltl", "rule": "stop_requires_load_off", "step": 1,
-             "message": "press(OFF_BUTTON) while load == ON",
-             "state_before": {"engine": "RUNNING", "load": "ON"},
-             "source": {"file": "manuals/generator.md", "lines": [120, 126],
-                        "quote": "Switch off the load ..."}},
-        ],
-    },
-    "task": {"device": "generator", "initial_state": {"engine": "RUNNING", "load": "ON"},
-             "goal": {"engine": "STOPPED"}},
-}
+FORMATS = ROOT / "docs" / "formats.md"
+SPECS = ROOT / "specs"
+_ANNOTATION = re.compile(r"<!-- schema: ([a-z_]+)((?:; [a-z]+: [^;\s]+)*) -->")
 
 
-def _kind(doc: dict[str, Any]) -> str | None:
-    if "steps" in doc:
-        return "plan"
-    if "verdict" in doc:
-        return "check_report"
-    if "goal" in doc:
-        return "task"
-    return None
+@dataclass(frozen=True)
+class Block:
+    """A JSON example of docs/formats.md marked `<!-- schema: NAME[; key: value]... -->`."""
+
+    line: int  # 1-based line of the annotation
+    stem: str
+    options: dict[str, str]
+    text: str
 
 
-def _design_blocks() -> list[dict[str, Any]]:
-    """The JSON examples of DESIGN.md, when the shared folder is beside the checkout."""
-    for folder in (ROOT / "shared", ROOT.parent / "shared"):
-        design = folder / "DESIGN.md"
-        if design.is_file():
-            text = design.read_text(encoding="utf-8")
-            return [json.loads(b) for b in re.findall(r"```json\n(.*?)```", text, re.S)]
-    return []
+def formats_blocks(text: str) -> list[Block]:
+    """Every annotated block: the annotation line is just before a ```json fence."""
+    lines = text.splitlines()
+    out = []
+    for i, raw in enumerate(lines):
+        if not raw.lstrip().startswith("<!-- schema"):
+            continue
+        m = _ANNOTATION.fullmatch(raw.strip())
+        assert m, f"formats.md:{i + 1}: malformed annotation {raw.strip()!r}"
+        assert i + 1 < len(lines) and lines[i + 1] == "```json", \
+            f"formats.md:{i + 1}: the annotation is not followed by a ```json fence"
+        end = next((j for j in range(i + 2, len(lines)) if lines[j] == "```"), None)
+        assert end is not None, f"formats.md:{i + 2}: unterminated code block"
+        options = dict(o.split(": ", 1) for o in m.group(2).split("; ")[1:])
+        out.append(Block(i + 1, m.group(1), options, "\n".join(lines[i + 2:end])))
+    return out
 
 
-@pytest.mark.parametrize("stem", sorted(DESIGN_EXAMPLES))
-def test_design_examples_validate(stem: str) -> None:
-    doc = DESIGN_EXAMPLES[stem]
-    assert VALIDATORS[stem].is_valid(doc)
-    generate.MODELS[stem].model_validate_json(json.dumps(doc))
+BLOCKS = formats_blocks(FORMATS.read_text(encoding="utf-8"))
+NAMED = {b.options["file"]: b for b in BLOCKS if "file" in b.options}
 
 
-def test_the_examples_here_are_those_of_design_md() -> None:
-    blocks = _design_blocks()
-    if not blocks:
-        pytest.skip("DESIGN.md is not beside this checkout")
-    found = {_kind(b): b for b in blocks if _kind(b)}
-    assert found == DESIGN_EXAMPLES
+@pytest.fixture(scope="module")
+def cache_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return tmp_path_factory.mktemp("cache")
+
+
+def _check_exit(plan: Path, state: Path | None, capsys: pytest.CaptureFixture[str]) -> int:
+    from macoplanner.cli import main
+
+    rc = main(["check", str(plan), "--specs", str(SPECS),
+               *(["--state", str(state)] if state else [])])
+    capsys.readouterr()
+    return rc
+
+
+def block_problems(block: Block, tmp: Path, capsys: pytest.CaptureFixture[str]) -> list[str]:
+    """Why an example cannot stand: not JSON, not valid under its schema or its model, or —
+    for the documents a user writes — not usable on the shipped specs (exit 2)."""
+    try:
+        doc = json.loads(block.text)
+    except json.JSONDecodeError as e:
+        return [f"not JSON: {e}"]
+    if block.stem not in VALIDATORS:
+        return [f"no schema named {block.stem!r} (schemas: {', '.join(sorted(VALIDATORS))})"]
+    problems = [f"{block.stem} schema: {'/'.join(map(str, e.absolute_path))}: {e.message}"
+                for e in VALIDATORS[block.stem].iter_errors(doc)]
+    try:
+        generate.MODELS[block.stem].model_validate_json(block.text)
+    except ValidationError as e:
+        problems.append(f"{block.stem} model: {e}")
+    if problems:
+        return problems
+    path = tmp / block.options.get("file", f"{block.stem}-{block.line}.json")
+    path.write_text(block.text, encoding="utf-8")
+    if block.stem == "plan":
+        rc = _check_exit(path, None, capsys)
+        if rc not in (0, 1):
+            problems.append(f"`macoplanner check` on the shipped specs exits {rc}")
+    elif block.stem in ("device_state", "device_memory"):
+        name = block.options.get("plan")
+        if name is None:
+            problems.append("a state document names the plan to check it with (plan: FILE)")
+        else:
+            plan = tmp / name
+            if name in NAMED:
+                plan.write_text(NAMED[name].text, encoding="utf-8")
+            else:
+                plan = ROOT / name
+            rc = _check_exit(plan, path, capsys)
+            if rc not in (0, 1):
+                problems.append(f"`macoplanner check {name} --state` exits {rc}")
+    elif block.stem == "task":
+        from macoplanner.compiler.pddl import inputs
+
+        try:
+            inputs.load([str(SPECS)], str(path))
+        except inputs.Unusable as e:
+            problems.append(f"the task cannot be used: {e}")
+    return problems
+
+
+@pytest.mark.parametrize("block", BLOCKS, ids=[f"{b.stem}-line{b.line}" for b in BLOCKS])
+def test_formats_md_examples_are_valid_and_usable(
+        block: Block, tmp_path: Path, cache_dir: Path, capsys: pytest.CaptureFixture[str],
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("MACOPLANNER_CACHE_DIR", str(cache_dir))
+    assert block_problems(block, tmp_path, capsys) == []
+
+
+def test_formats_md_annotates_every_kind_of_document() -> None:
+    kinds = {b.stem for b in BLOCKS}
+    assert {"plan", "task", "device_state", "device_memory", "check_report"} <= kinds
+    assert sum(b.stem == "plan" for b in BLOCKS) >= 2
+
+
+def test_formats_md_links_resolve() -> None:
+    text = FORMATS.read_text(encoding="utf-8")
+    targets = re.findall(r"\]\((\.\./[^)#]+)\)", text)
+    assert targets
+    missing = [t for t in targets if not (FORMATS.parent / t).is_file()]
+    assert missing == []
+    for stem in ("plan", "task", "device_state", "device_memory", "check_report"):
+        assert f"../src/macoplanner/ir_schema/schemas/{stem}.json" in targets
+
+
+@pytest.mark.parametrize(("stem", "old", "new"), [
+    ("plan", '"OFF_BUTTON"', '"OFF_BUTON"'),  # unknown control: usable schema, exit 2
+    ("plan", '"action": "press"', '"action": "push"'),  # not in the schema
+    ("task", '"goal"', '"aim"'),  # schema: missing goal, unknown key
+    ("task", '"engine"', '"engin"'),  # unknown state variable: exit 2
+    ("device_memory", '"mode": "RUNNING_NO_LOAD"', '"mode": "RUNNING_NO_LAOD"'),  # E104
+    ("check_report", '"verdict": "accepted"', '"verdict": "fine"'),
+])
+def test_a_broken_example_is_caught(stem: str, old: str, new: str, tmp_path: Path,
+                                    cache_dir: Path, capsys: pytest.CaptureFixture[str],
+                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("MACOPLANNER_CACHE_DIR", str(cache_dir))
+    block = next(b for b in BLOCKS if b.stem == stem and old in b.text)
+    broken = Block(block.line, stem, block.options, block.text.replace(old, new, 1))
+    assert block_problems(broken, tmp_path, capsys) != []
+
+
+def test_malformed_annotations_are_refused() -> None:
+    with pytest.raises(AssertionError, match="malformed"):
+        formats_blocks("<!-- schema plan -->\n```json\n{}\n```\n")
+    with pytest.raises(AssertionError, match="not followed"):
+        formats_blocks("<!-- schema: plan -->\n\n```json\n{}\n```\n")
+    [b] = formats_blocks("<!-- schema: task; plan: a.json -->\n```json\n{}\n```\n")
+    assert (b.stem, b.options, b.text) == ("task", {"plan": "a.json"}, "{}")
