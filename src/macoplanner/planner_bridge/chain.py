@@ -9,10 +9,13 @@ feedback on its own candidates.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.ir_schema.plan import Plan
 from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask
+
+if TYPE_CHECKING:
+    from macoplanner.planner_bridge.registry import ProposerContext
 
 
 class Fallback:
@@ -58,3 +61,15 @@ class Fallback:
             self.last_source = getattr(p, "last_source", None)
             self.last_answer = getattr(p, "last_answer", None)
             self.last_prompt = getattr(p, "last_prompt", None)
+
+
+def default_chain(ctx: ProposerContext) -> Fallback:
+    """The manual's procedures first; then the matching procedure behind a planned prefix
+    that reaches its precondition; then Fast Downward straight to the goal."""
+    from macoplanner.planner_bridge.procedure import PrerequisiteProposer, from_context
+    from macoplanner.planner_bridge.registry import make
+
+    fd = make("fast-downward", ctx)
+    first = Fallback(from_context(ctx), PrerequisiteProposer(ctx.session, ctx.matched, fd,
+                                                             ctx.goal))
+    return Fallback(first, fd)

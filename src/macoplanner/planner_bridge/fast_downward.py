@@ -20,7 +20,7 @@ import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.compiler.pddl.loading import DeviceHandle
 from macoplanner.compiler.pddl.task import ResolvedTask
@@ -28,6 +28,9 @@ from macoplanner.compiler.semantics.patterns import Action
 from macoplanner.ir_schema.plan import Plan
 from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask
 from macoplanner.planner_bridge.refine import Disagreement
+
+if TYPE_CHECKING:
+    from macoplanner.planner_bridge.registry import ProposerContext
 
 SEARCH = "astar(blind())"
 #: Invariant synthesis (mutex groups) is exponential in conditional effects with disjunctive
@@ -306,3 +309,7 @@ class FastDownwardProposer:
             return Infeasible("the goal is unreachable under the spec's rules",
                               {"core": sorted(sol.core)})
         return Plan.model_validate(sol.plan)
+
+
+def from_context(ctx: ProposerContext) -> FastDownwardProposer:
+    return FastDownwardProposer(list(ctx.specs))

@@ -12,12 +12,15 @@ writes can skip verification: the loop verifies every plan this class returns.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.ir_schema.plan import Plan
 from macoplanner.planner_bridge.output import answer_to_plan
 from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask
 from macoplanner.planner_bridge.session import Session
+
+if TYPE_CHECKING:
+    from macoplanner.planner_bridge.registry import ProposerContext
 
 
 class OpenAIProposer:
@@ -44,3 +47,7 @@ class OpenAIProposer:
         answer = self.chat([{"role": "user", "content": prompt}])
         self.last_answer = answer
         return answer_to_plan(answer, self.session, "the model answered ")
+
+
+def from_context(ctx: ProposerContext) -> OpenAIProposer:
+    return OpenAIProposer(ctx.session, ctx.chat, rules=ctx.rules)

@@ -15,11 +15,14 @@ Downward).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.ir_schema.plan import Plan
 from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask
 from macoplanner.planner_bridge.session import Session
+
+if TYPE_CHECKING:
+    from macoplanner.planner_bridge.registry import ProposerContext
 
 
 def action_step(action: Any, symbols: Any) -> dict[str, Any]:
@@ -171,3 +174,7 @@ class PrerequisiteProposer:
         self.last_source = f"{len(actions)} planned steps, then {proc.name}"
         return Plan(device=s.device, initial_state=s.given_state(),
                     steps=[action_step(a, sym) for a in full])
+
+
+def from_context(ctx: ProposerContext) -> ProcedureProposer:
+    return ProcedureProposer(ctx.session, [ctx.matched] if ctx.matched else [], ctx.goal)

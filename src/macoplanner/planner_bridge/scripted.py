@@ -12,12 +12,15 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.ir_schema.plan import Plan
 from macoplanner.planner_bridge.output import answer_to_plan
 from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask
 from macoplanner.planner_bridge.session import Session
+
+if TYPE_CHECKING:
+    from macoplanner.planner_bridge.registry import ProposerContext
 
 
 def read_script(paths: Sequence[str]) -> list[tuple[str, Any]]:
@@ -59,3 +62,7 @@ class ScriptedProposer:
             return item
         self.last_answer = item
         return answer_to_plan(item, self.session, f"{path}: ")
+
+
+def from_context(ctx: ProposerContext) -> ScriptedProposer:
+    return ScriptedProposer(ctx.session, ctx.script)
