@@ -41,6 +41,7 @@ def spec_folder() -> Path:
 def alphabet(linked: Any) -> list[Any]:
     from macoplanner.compiler.semantics.patterns import Action
     from macoplanner.compiler.semantics.plans import normalize_one
+    from macoplanner.ir_schema import kinds as K
 
     sym = linked.cd.symbols
     out: list[Any] = []
@@ -55,7 +56,7 @@ def alphabet(linked: Any) -> list[Any]:
             lo, hi = c.range
             out.extend(normalize_one(linked, "rotate", c.name, v, None, None, None, ())
                        for v in (lo + (hi - lo) * 0.25, lo + (hi - lo) * 0.5))
-        if c.kind == "led":
+        if K.of(c.kind).lamp:
             out.append(normalize_one(linked, "verify", None, None, None, f"{c.name} == ON",
                                      None, ()))
     out.extend(Action("wait", seconds=s) for s in (1.0, 5.0, 60.0))
@@ -133,6 +134,7 @@ def main() -> int:
 
     from macoplanner.compiler.semantics.cache import load_devices
     from macoplanner.compiler.semantics.linked import LinkedDevice
+    from macoplanner.ir_schema import kinds as K
 
     folder = spec_folder()
     results: dict[str, Any] = {"specs": str(folder.relative_to(ROOT)), "devices": {}}
@@ -183,7 +185,7 @@ def main() -> int:
     for _ in range(2):  # fills the compile cache and the byte-code caches
         subprocess.run(cmd, env=env, capture_output=True, check=False)
     verify_plan = Path(tmp) / "verify.json"
-    led = next((c for c, i in devices[name].symbols.controls.items() if i.kind == "led"), None)
+    led = next((c for c, i in devices[name].symbols.controls.items() if K.of(i.kind).lamp), None)
     vsteps = steps + ([{"action": "verify", "condition": f"{led} == OFF"}] if led else [])
     verify_plan.write_text(json.dumps({"device": name, "steps": vsteps}))
     base, base_cpu = timed([py, "-c", "pass"], env, runs)

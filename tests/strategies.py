@@ -38,6 +38,7 @@ from hypothesis import strategies as st
 from macoplanner.compiler.fmt.printer import format_spec
 from macoplanner.grammar.parser import _lark
 from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import kinds as K
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema import plan as P
 
@@ -415,14 +416,15 @@ def _geometry(draw: Draw, index: int) -> M.Geometry:
 
 
 def _control(draw: Draw, names: _Names, v: Vocab, bound: set[str]) -> M.Control:
-    kind = _pick(draw, M.CONTROL_KINDS)
+    kind = _pick(draw, tuple(K.KINDS))
+    k = K.KINDS[kind]
     name = names.new(draw, _UPPER)
     bind, label, aliases, default, readonly = _flags(draw, 5)
     kw: dict[str, Any] = {}
     free = [s for s in v.states if s.name not in bound]
     enums = [s for s in free if s.type == "enum"]
     nums = [s for s in free if s.type == "number" and s.range]
-    if kind in M.POSITIONAL_KINDS:
+    if k.setting == "positions":
         if bind and enums:
             s = _pick(draw, enums)
             kw["bind"], kw["positions"] = s.name, s.values
@@ -433,16 +435,16 @@ def _control(draw: Draw, names: _Names, v: Vocab, bound: set[str]) -> M.Control:
                                                   for _ in range(1 + _count(draw, 2))))
         if default:
             kw["default"] = _pick(draw, kw["positions"])
-    elif kind == "knob":
+    elif k.setting == "number":
         if bind and nums:
             s = _pick(draw, nums)
             kw["bind"], kw["range"], kw["unit"] = s.name, s.range, s.unit
             bound.add(s.name)
         else:
             kw["range"], kw["unit"] = _interval(draw), _pick(draw, (None,) + UNITS)
-    elif kind == "led":
+    elif k.lamp:
         kw["lit"] = _state_condition(draw, v, modes=False, controls=False)
-    elif kind == "display" or (kind == "sensor" and bind):
+    elif k.shows == "required" or (k.shows == "allowed" and bind):
         kw["shows"] = _pick(draw, v.states).name
     if label:
         kw["label"] = draw(strings)

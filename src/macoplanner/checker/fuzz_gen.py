@@ -24,6 +24,7 @@ from macoplanner.compiler.semantics.compiled import CompiledDevice
 from macoplanner.compiler.semantics.linked import LinkedDevice
 from macoplanner.compiler.semantics.values import fmt_number
 from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import kinds as K
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema import units as U
 
@@ -89,7 +90,7 @@ class Generator:
             if c.primitive == "verify" and c.condition is not None:
                 out[X.to_text(c.condition)] = None
         for c in d.controls:
-            if c.kind == "led":
+            if K.of(c.kind).lamp:
                 out[f"{c.name} == ON"] = None
                 out[f"{c.name} == OFF"] = None
         for m in d.modes:

@@ -39,13 +39,10 @@ from typing import Any
 from macoplanner.checker.reference_eval import Act, Model, RefError, State, convert
 from macoplanner.checker.reference_ltl import RuleLtl
 from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import kinds as K
 from macoplanner.ir_schema import model as M
 
 MAX_AUTO_FIRINGS = 100
-PRESS_KINDS = frozenset({"button", "estop", "keyswitch"})
-TOGGLE_KINDS = frozenset({"switch", "selector", "keyswitch"})
-ROTATE_KINDS = frozenset({"knob", "selector", "keyswitch"})
-PASSIVE_KINDS = frozenset({"led", "display", "sensor"})
 
 
 class RefInputError(Exception):
@@ -184,9 +181,10 @@ class ReferenceVerifier:
             raise RefInputError(f"unknown control {s.target}")
         if s.action == "move_to":
             return Act("move_to", c.name)
-        allowed = {"press": c.kind in PRESS_KINDS, "toggle": c.kind in TOGGLE_KINDS,
-                   "rotate": c.kind in ROTATE_KINDS or c.geometry.rotation is not None}
-        if c.kind in PASSIVE_KINDS or c.readonly or not allowed[s.action]:
+        kind = K.of(c.kind)  # an unknown kind is NO_KIND: passive, it accepts nothing
+        allowed = s.action in kind.actions or (s.action == "rotate"
+                                                and c.geometry.rotation is not None)
+        if kind.passive or c.readonly or not allowed:
             raise RefInputError(f"{s.action} does not apply to {c.name}")
         if s.action == "press":
             return Act("press", c.name)

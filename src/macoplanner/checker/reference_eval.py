@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import kinds as K
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema import units as U
 
@@ -81,7 +82,7 @@ class Model:
             self.vars[s.name] = Var(s.name, s.type, tuple(s.values), s.unit,
                                     tuple(s.range) if s.range else None, self._default(s))
         for c in device.controls:
-            if c.bind or c.shows or c.kind == "led" or c.name in self.vars:
+            if c.bind or c.shows or K.of(c.kind).lamp or c.name in self.vars:
                 continue
             if c.positions:
                 d = c.default or c.positions[0]
@@ -155,7 +156,7 @@ class Model:
         if name in self.modes:
             return self.holds(self.modes[name], x, act)
         c = self.controls.get(name)
-        if c is not None and c.kind == "led":
+        if c is not None and K.of(c.kind).lamp:
             return c.lit is not None and self.holds(c.lit, x, act)
         v = self.setting(name)
         if v is not None and self.vars[v].type == "bool":
@@ -200,7 +201,7 @@ class Model:
             kind = {"enum": "name", "bool": "bool", "number": "number"}[var.type]
             return kind, x[v], var.unit
         c = self.controls.get(name)
-        if c is not None and c.kind == "led":
+        if c is not None and K.of(c.kind).lamp:
             lit = c.lit is not None and self.holds(c.lit, x, act)
             return "name", "ON" if lit else "OFF", None
         if name in self.modes:
@@ -218,7 +219,7 @@ class Model:
         if v is not None and self.vars[v].type == "enum":
             return name in self.vars[v].values
         c = self.controls.get(other.name)
-        return c is not None and c.kind == "led" and name in ("ON", "OFF")
+        return c is not None and K.of(c.kind).lamp and name in ("ON", "OFF")
 
     def _argument(self, name: str, act: Act | None) -> tuple[str, Any, str | None]:
         if act is None:

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import kinds as K
 from macoplanner.ir_schema import model as M
 
 SymbolKind = Literal[
@@ -61,7 +62,7 @@ class SymbolTable:
             t._add(Symbol(c.name, "control", c, control_domain(c, states),
                           var=control_var(c)))
             t.values.update(c.positions)
-            if c.kind == "led":
+            if K.of(c.kind).lamp:
                 t.values.update(LED_DOMAIN.values)
         for kind, items in (
             ("mode", device.modes), ("fsm", device.fsms), ("procedure", device.procedures),
@@ -113,7 +114,7 @@ def control_var(c: M.Control) -> str | None:
 
 
 def control_domain(c: M.Control, states: dict[str, M.StateVar]) -> Domain | None:
-    if c.kind == "led":
+    if K.of(c.kind).lamp:
         return LED_DOMAIN
     var = c.bind or c.shows
     if var and var in states:
@@ -129,7 +130,7 @@ def implicit_states(device: M.Device) -> list[M.StateVar]:
     """State variables the controls add: one per positional control or knob without `bind`."""
     out = []
     for c in device.controls:
-        if c.bind or c.shows or c.kind == "led":
+        if c.bind or c.shows or K.of(c.kind).lamp:
             continue
         if c.positions:
             default = c.default or c.positions[0]

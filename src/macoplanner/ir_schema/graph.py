@@ -17,6 +17,7 @@ from collections.abc import Iterator
 from typing import TYPE_CHECKING
 
 from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import kinds as K
 from macoplanner.ir_schema import model as M
 
 if TYPE_CHECKING:
@@ -53,7 +54,7 @@ def _names_in(e: X.Expr, domains: dict[str, tuple[str, ...]]) -> Iterator[str]:
 def _domains(device: M.Device) -> dict[str, tuple[str, ...]]:
     values: dict[str, tuple[str, ...]] = {s.name: s.values for s in device.states}
     for c in device.controls:
-        values[c.name] = ("ON", "OFF") if c.kind == "led" else c.positions
+        values[c.name] = ("ON", "OFF") if K.of(c.kind).lamp else c.positions
     return values
 
 
@@ -100,7 +101,7 @@ def relation_graph(device: M.Device) -> nx.MultiDiGraph:
             edge(c.name, c.bind, "sets")
         if c.shows:
             edge(c.name, c.shows, "monitors")
-        if c.kind == "led":
+        if K.of(c.kind).lamp:
             reads(c.name, c.lit, "indicates")
     for m in device.modes:
         reads(m.name, m.predicate, "depends_on")

@@ -71,16 +71,9 @@ class Geometry(_Model):
     rotation_unit: str | None = None
 
 
-ControlKind = str
-CONTROL_KINDS: tuple[str, ...] = (
-    "button", "switch", "selector", "keyswitch", "knob", "led", "estop", "display", "sensor",
-)
-POSITIONAL_KINDS: frozenset[str] = frozenset({"switch", "selector", "keyswitch"})
-
-
 class Control(Item):
     name: str
-    kind: ControlKind
+    kind: str  # a name in ir_schema.kinds.KINDS, whose row says what the control is (lint: E010)
     positions: tuple[str, ...] = ()
     range: tuple[float, float] | None = None
     unit: str | None = None

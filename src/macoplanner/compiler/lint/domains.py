@@ -10,11 +10,11 @@ from __future__ import annotations
 from macoplanner.compiler.lint.context import Lint
 from macoplanner.compiler.lint.types import Types, VType, _a, _list
 from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import kinds as K
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema import units as U
 from macoplanner.ir_schema.span import Span
 
-RANGE_KINDS = frozenset({"knob", "display", "sensor"})
 # Geometry attributes and the dimension their unit must have (a reference unit of it).
 _GEOMETRY_UNITS = (("stroke", "mm"), ("travel", "mm"), ("force", "N"))
 
@@ -92,12 +92,12 @@ def _state(lint: Lint, types: Types, s: M.StateVar) -> None:
 
 
 def _control(lint: Lint, types: Types, c: M.Control) -> None:
-    kind_ok = c.kind in M.CONTROL_KINDS
+    kind_ok = c.kind in K.KINDS
     if not kind_ok:
         lint.report("E010", lint.name_at(c.span, c.kind, after=":"),
                     f"unknown control kind '{c.kind}'",
-                    lint.suggest(c.kind, M.CONTROL_KINDS)
-                    or f"the kinds are {_list(M.CONTROL_KINDS)}")
+                    lint.suggest(c.kind, K.KINDS)
+                    or f"the kinds are {_list(list(K.KINDS))}")
     _duplicates(lint, c.span, c.positions, "{", f"the positions of {c.name}")
     _unit_decl(lint, c.span, c.unit, "]")
     _interval(lint, c.span, c.range, c.name)
@@ -125,33 +125,34 @@ def _control(lint: Lint, types: Types, c: M.Control) -> None:
 def _control_shape(lint: Lint, c: M.Control) -> None:
     """What a control of each kind must and must not declare (E019)."""
     where = lint.item_name(c)
-    positional = c.kind in M.POSITIONAL_KINDS
+    k = K.KINDS[c.kind]
+    positional = k.setting == "positions"
     if positional and not c.positions and not c.bind:
         lint.report("E019", where, f"{c.name} is {_a(c.kind)} but declares no positions",
                     f"write `control {c.name}: {c.kind} {{A, B}}` or bind it to an enum "
                     "variable")
     if c.positions and not positional:
-        lint.report("E019", where, f"{c.name} is {_a(c.kind)}; only switches, selectors and "
-                    "key switches have positions")
-    if c.kind == "knob" and c.range is None and not c.bind:
-        lint.report("E019", where, f"the knob {c.name} declares no range",
-                    f"write `control {c.name}: knob [0, 60] Hz` or bind it to a number "
+        lint.report("E019", where, f"{c.name} is {_a(c.kind)}; only "
+                    f"{K.plurals(lambda o: o.setting == 'positions')} have positions")
+    if k.setting == "number" and c.range is None and not c.bind:
+        lint.report("E019", where, f"the {k.noun} {c.name} declares no range",
+                    f"write `control {c.name}: {c.kind} [0, 60] Hz` or bind it to a number "
                     "variable")
-    if c.range is not None and c.kind not in RANGE_KINDS:
-        lint.report("E019", where, f"{c.name} is {_a(c.kind)}; only knobs, displays and "
-                    "sensors have a numeric range")
-    if c.kind == "led" and c.lit is None:
-        lint.report("E019", where, f"the LED {c.name} does not say when it is lit",
+    if c.range is not None and not k.ranged:
+        lint.report("E019", where, f"{c.name} is {_a(c.kind)}; only "
+                    f"{K.plurals(lambda o: o.ranged)} have a numeric range")
+    if k.lamp and c.lit is None:
+        lint.report("E019", where, f"the {k.noun} {c.name} does not say when it is lit",
                     "add `lit when CONDITION` to its body")
-    if c.lit is not None and c.kind != "led":
-        lint.report("E019", c.lit.span or where, f"{c.name} is {_a(c.kind)}; only LEDs have "
-                    "`lit when`")
-    if c.kind == "display" and c.shows is None:
-        lint.report("E019", where, f"the display {c.name} does not say what it shows",
+    if c.lit is not None and not k.lamp:
+        lint.report("E019", c.lit.span or where, f"{c.name} is {_a(c.kind)}; only "
+                    f"{K.plurals(lambda o: o.lamp)} have `lit when`")
+    if k.shows == "required" and c.shows is None:
+        lint.report("E019", where, f"the {k.noun} {c.name} does not say what it shows",
                     "add `shows VARIABLE` to its body")
-    if c.shows is not None and c.kind not in ("display", "sensor"):
+    if c.shows is not None and k.shows is None:
         lint.report("E019", lint.name_at(c.span, "shows"), f"{c.name} is {_a(c.kind)}; only "
-                    "displays and sensors have `shows`")
+                    f"{K.plurals(lambda o: o.shows is not None)} have `shows`")
     size = c.geometry.size
     if size is not None and (size[0] <= 0 or size[1] <= 0):
         lint.report("E019", lint.name_at(c.span, "size"), f"the size of {c.name} must be "
@@ -168,13 +169,14 @@ def _binding(lint: Lint, c: M.Control, state: M.StateVar | None) -> None:
                     lint.suggest(c.bind, lint.symbols.names("state"))
                     or (f"'{c.bind}' is a {s.kind}; bind names a state variable" if s else None))
         return
-    if c.kind in ("button", "estop", "led", "display", "sensor"):
+    k = K.KINDS.get(c.kind)  # an unknown kind (E010) is checked by its declaration alone
+    if k is not None and k.setting is None:
         lint.report("E018", where, f"{c.name} is {_a(c.kind)} and has no setting to bind",
-                    "displays and sensors use `shows VAR`; LEDs use `lit when C`"
-                    if c.kind in ("led", "display", "sensor") else
+                    f"{K.plurals(lambda o: o.shows is not None)} use `shows VAR`; "
+                    f"{K.plurals(lambda o: o.lamp)} use `lit when C`" if k.passive else
                     "a button's effect is written as an action rule: action press(...) { set ... }")
         return
-    if c.kind in M.POSITIONAL_KINDS or c.positions:
+    if (k is not None and k.setting == "positions") or c.positions:
         if state.type != "enum":
             lint.report("E018", where, f"{c.name} has positions but {c.bind} is "
                         f"{_a(state.type)} variable", "bind a positional control to an enum "
@@ -190,10 +192,10 @@ def _binding(lint: Lint, c: M.Control, state: M.StateVar | None) -> None:
             lint.report("E018", where, f"the positions of {c.name} differ from the values of "
                         f"{c.bind}", "; ".join(parts))
         return
-    if c.kind == "knob":
+    if k is not None and k.setting == "number":
         if state.type != "number":
-            lint.report("E018", where, f"the knob {c.name} is bound to {c.bind}, "
-                        f"{_a(state.type)} variable", "bind a knob to a number variable")
+            lint.report("E018", where, f"the {k.noun} {c.name} is bound to {c.bind}, "
+                        f"{_a(state.type)} variable", f"bind {_a(k.noun)} to a number variable")
         elif c.unit is not None and U.is_unit(c.unit) and U.is_unit(state.unit) and \
                 not U.same_dimension(c.unit, state.unit):
             lint.report("E014", where, f"{c.name} is in {c.unit} but {c.bind} is in "

@@ -18,6 +18,7 @@ from typing import Any
 
 from macoplanner.compiler.symbols import SymbolTable
 from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import kinds as K
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema import units as U
 
@@ -112,7 +113,7 @@ class Compiler:
         s = self.sym.get(left.name)
         if s is None:
             raise Unsupported(left.name)
-        if s.kind == "mode" or (isinstance(s.item, M.Control) and s.item.kind == "led"):
+        if s.kind == "mode" or (isinstance(s.item, M.Control) and K.of(s.item.kind).lamp):
             truth = self.mode(left.name) if s.kind == "mode" else self._lit(s.item)
             want = self._truth_value(right)
             f = truth if want else ("not", truth)

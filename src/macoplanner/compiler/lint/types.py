@@ -16,6 +16,7 @@ from macoplanner.compiler.lint.context import Lint
 from macoplanner.compiler.lint.source import Where
 from macoplanner.compiler.symbols import BOOL
 from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import kinds as K
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema import units as U
 from macoplanner.ir_schema.span import Span
@@ -23,14 +24,6 @@ from macoplanner.ir_schema.span import Span
 SUBJECT_KINDS = ("state", "control", "mode", "parameter")
 ORDERING = frozenset({"<", "<=", ">", ">="})
 PARAM_NAMES = ("$value", "$seconds")
-
-# Which control kinds each primitive acts on (move_to: any control).
-FITS: dict[str, frozenset[str]] = {
-    "press": frozenset({"button", "estop", "keyswitch"}),
-    "toggle": M.POSITIONAL_KINDS,
-    "rotate": frozenset({"knob", "selector", "keyswitch"}),
-}
-PASSIVE_KINDS = frozenset({"led", "display", "sensor"})
 
 
 @dataclass(frozen=True)
@@ -331,13 +324,13 @@ class Types:
         if isinstance(t, X.TargetName):
             control = self.target(t.name, t.span, prim, "E010")
         elif isinstance(t, X.TargetKind):
-            if t.control_kind not in M.CONTROL_KINDS:
+            if t.control_kind not in K.KINDS:
                 self.lint.report("E010", t.span, f"unknown control kind '{t.control_kind}'",
-                                 self.lint.suggest(t.control_kind, M.CONTROL_KINDS)
-                                 or f"the kinds are {_list(M.CONTROL_KINDS)}")
+                                 self.lint.suggest(t.control_kind, K.KINDS)
+                                 or f"the kinds are {_list(list(K.KINDS))}")
             else:
                 kinds = (t.control_kind,)
-                if prim in FITS and t.control_kind not in FITS[prim]:
+                if prim in K.OPERATIONS and prim not in K.KINDS[t.control_kind].actions:
                     self.lint.report("E017", t.span, f"{prim} does not apply to "
                                      f"{t.control_kind} controls", _fits_help(prim))
         if p.value is None or isinstance(p.value, X.Wildcard):
@@ -367,17 +360,18 @@ class Types:
             return None
         if prim in ("move_to", "verify", "wait"):
             return control
-        if control.kind in PASSIVE_KINDS:
+        k = K.KINDS.get(control.kind)  # an unknown kind (E010) accepts no primitive
+        if k is not None and k.passive:
             self.lint.report("E017", where, f"{prim} does not apply to {name}, "
-                             f"{_a(control.kind)}", "LEDs, displays and sensors accept no action; "
-                             "use verify to read them")
+                             f"{_a(control.kind)}", f"{K.plurals(lambda o: o.passive)} accept "
+                             "no action; use verify to read them")
             return None
         if control.readonly:
             self.lint.report("E017", where, f"{name} is read-only; it cannot be "
                              f"{_past(prim)}", "a read-only control reports a status (e.g. a "
                              "door interlock); the operator cannot actuate it")
             return None
-        fits = control.kind in FITS.get(prim, frozenset()) or (
+        fits = (k is not None and prim in k.actions) or (
             prim == "rotate" and control.geometry.rotation is not None)
         if not fits:
             self.lint.report("E017", where, f"{prim} does not apply to {name}, "
@@ -450,7 +444,7 @@ class Types:
         t: VType | None = None
         settable = s is not None and (s.kind == "state" or (
             s.kind == "control" and s.var is not None and s.domain is not None
-            and isinstance(s.item, M.Control) and s.item.kind != "led"))
+            and isinstance(s.item, M.Control) and not K.of(s.item.kind).lamp))
         if s is not None and settable:
             d = s.domain
             assert d is not None
@@ -493,7 +487,7 @@ def _a(noun: str) -> str:
 
 
 def _fits_help(prim: str) -> str:
-    kinds = ", ".join(sorted(FITS[prim]))
+    kinds = ", ".join(sorted(k.name for k in K.KINDS.values() if prim in k.actions))
     extra = " (and controls with a rotation range)" if prim == "rotate" else ""
     return f"{prim} applies to {kinds}{extra}"
 

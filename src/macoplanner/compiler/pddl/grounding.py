@@ -29,6 +29,7 @@ from macoplanner.compiler.semantics.compiled import CompiledDevice
 from macoplanner.compiler.semantics.linked import View
 from macoplanner.compiler.semantics.patterns import Action, matches
 from macoplanner.compiler.semantics.values import fmt_number
+from macoplanner.ir_schema import kinds as K
 
 _UNIT_WORDS = {"%": "pct", "degC": "degc", "degF": "degf"}
 
@@ -127,8 +128,8 @@ def ground_actions(cd: CompiledDevice, numbers: Numbers,
 def _setters(cd: CompiledDevice, control: str, positions: tuple[str, ...]) -> list[str]:
     """The primitives that set a control: for a positional control that takes both toggle and
     rotate, the ones the spec's patterns name for it (a rule written for `toggle(C, ON)` does
-    not see `rotate(C, ON)`, so offering the other would let a plan slip past it), else the
-    one its kind suggests."""
+    not see `rotate(C, ON)`, so offering the other would let a plan slip past it), else its
+    kind's own: rotate if the kind turns, toggle if it only flips."""
     acts = cd.symbols.controls[control].actions
     if not positions:
         return [p for p in ("rotate",) if p in acts]
@@ -139,7 +140,7 @@ def _setters(cd: CompiledDevice, control: str, positions: tuple[str, ...]) -> li
     chosen = [p for p in both if p in named]
     if chosen:
         return chosen
-    return ["toggle" if cd.symbols.controls[control].kind == "switch" else "rotate"]
+    return ["rotate" if "rotate" in K.of(cd.symbols.controls[control].kind).actions else "toggle"]
 
 
 # ------------------------------------------------------------------ knob values

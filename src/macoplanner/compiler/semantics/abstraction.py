@@ -34,6 +34,7 @@ from macoplanner.compiler.semantics.plans import (
     schema_issues,
 )
 from macoplanner.compiler.semantics.values import UNKNOWN, fmt_number, value_text
+from macoplanner.ir_schema import kinds as K
 
 STALE_AFTER_S = 5.0
 CONFIDENCE_FLOOR = 0.5
@@ -70,7 +71,7 @@ class _Builder:
     def set(self, name: str, value: Any, path: JsonPath, *, parameter_ok: bool = False) -> None:
         sym = self.sym
         c = sym.controls.get(name)
-        if c is not None and c.kind == "led":
+        if c is not None and K.of(c.kind).lamp:
             want = _led_value(value)
             if want is None:
                 if value is None:

@@ -20,6 +20,7 @@ from macoplanner.compiler.semantics.patterns import PatternTable, pattern_key
 from macoplanner.compiler.semantics.symtab import ControlInfo, SlotInfo, Source, Symbols
 from macoplanner.compiler.semantics.unitconv import UnitTable, build_table
 from macoplanner.compiler.semantics.values import fmt_number
+from macoplanner.ir_schema import kinds as K
 
 #: Rules with more atoms than this are tabulated lazily at check time instead of compile time.
 MAX_TABULATED_ATOMS = 10
@@ -172,14 +173,13 @@ class CompiledDevice:
 
 
 def control_actions(c: Any) -> frozenset[str]:
-    """The primitives (besides move_to) an IR control accepts — lint's table (E017): press a
-    button, e-stop or key, toggle a positional control, rotate a knob, selector, key, or any
-    control with a rotation range; LEDs, displays, sensors and read-only controls none."""
-    from macoplanner.compiler.lint.types import FITS, PASSIVE_KINDS
-
-    if c.kind in PASSIVE_KINDS or c.readonly:
+    """The primitives (besides move_to) an IR control accepts, as lint checks them (E017):
+    its kind's, and rotate for any control with a rotation range; a passive kind, an unknown
+    one and a read-only control none."""
+    k = K.of(c.kind)
+    if k.passive or c.readonly:
         return frozenset()
-    acts = {p for p, kinds in FITS.items() if c.kind in kinds}
+    acts = set(k.actions)
     if c.geometry.rotation is not None:
         acts.add("rotate")
     return frozenset(acts)
@@ -288,7 +288,7 @@ class _Compiler:
         for name in [*defs.modes, *defs.leds]:
             defs.lower(name, None)
         for c in d.controls:  # an LED without `lit` is never lit
-            if c.kind == "led" and sym.controls[c.name].lit is None:
+            if K.of(c.kind).lamp and sym.controls[c.name].lit is None:
                 sym.controls[c.name] = replace(sym.controls[c.name], lit=C.FALSE,
                                                lit_text="false")
         return sym
@@ -623,7 +623,7 @@ def verify_table(sym: Symbols, units: UnitTable) -> dict[str, C.LCond]:
                                                if c not in sym.slot_index)]
     for name in names:
         c = sym.controls.get(name)
-        if c is not None and c.kind == "led":
+        if c is not None and K.of(c.kind).lamp:
             values: tuple[str, ...] = ("ON", "OFF")
         else:
             slot = sym.slot_of(name)
@@ -658,7 +658,7 @@ class _Definitions:
         self.compiler = compiler
         self.sym = sym
         self.modes = {m.name: m for m in d.modes}
-        self.leds = {c.name: c for c in d.controls if c.kind == "led" and c.lit is not None}
+        self.leds = {c.name: c for c in d.controls if K.of(c.kind).lamp and c.lit is not None}
         self.names = set(self.modes)
         self.visiting: set[str] = set()
 

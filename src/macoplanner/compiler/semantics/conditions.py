@@ -35,6 +35,7 @@ from typing import Any
 from macoplanner.compiler.semantics.symtab import Symbols
 from macoplanner.compiler.semantics.unitconv import UnitTable
 from macoplanner.compiler.semantics.values import UNKNOWN
+from macoplanner.ir_schema import kinds as K
 
 LCond = tuple[Any, ...]
 Term = tuple[Any, ...]
@@ -66,7 +67,7 @@ class VType:
     """What a subject of a comparison holds: enum values, a boolean, a number in a unit, or a
     condition (a mode or an LED, compared with true/false or ON/OFF)."""
 
-    kind: str  # "enum" | "bool" | "number" | "cond" | "led" | "any"
+    kind: str  # "enum" | "bool" | "number" | "cond" | "onoff" (an LED) | "any"
     values: tuple[str, ...] = ()
     unit: str | None = None
 
@@ -131,7 +132,7 @@ class Lowerer:
         if self._is_mode(name):
             return self._mode(name, r.span)
         c = sym.controls.get(name)
-        if c is not None and c.kind == "led":
+        if c is not None and K.of(c.kind).lamp:
             return self._led(name, r.span)
         slot = sym.slot_of(name)
         if slot is not None:
@@ -193,8 +194,8 @@ class Lowerer:
             return None
         sym = self.sym
         c = sym.controls.get(o.name)
-        if c is not None and c.kind == "led":
-            return self._led(o.name, o.span), VType("led", ("OFF", "ON"))
+        if c is not None and K.of(c.kind).lamp:
+            return self._led(o.name, o.span), VType("onoff", ("OFF", "ON"))
         slot = sym.slot_of(o.name)
         if slot is not None:
             info = sym.slots[slot]
@@ -206,7 +207,7 @@ class Lowerer:
                  subject: str) -> LCond:
         from macoplanner.ir_schema import expr as X
 
-        if vt.kind in ("led", "cond"):
+        if vt.kind in ("onoff", "cond"):
             want = self._truth_literal(other, vt, subject, span)
             if op not in ("==", "!="):
                 raise LowerError("E013", f"'{op}' does not apply to {subject}", span)
@@ -219,7 +220,7 @@ class Lowerer:
         os_ = self._subject(other)
         if os_ is not None:
             oterm, ovt = os_
-            if ovt.kind in ("led", "cond"):
+            if ovt.kind in ("onoff", "cond"):
                 raise LowerError("E013", f"cannot compare {subject} with "
                                  f"{X.operand_text(other)}", span)
             if vt.kind == "number" and ovt.kind == "number":
@@ -279,11 +280,11 @@ class Lowerer:
     def _truth_literal(self, o: Any, vt: VType, subject: str, span: Any) -> bool:
         from macoplanner.ir_schema import expr as X
 
-        if vt.kind == "led" and isinstance(o, X.Ref) and o.name in ("ON", "OFF"):
+        if vt.kind == "onoff" and isinstance(o, X.Ref) and o.name in ("ON", "OFF"):
             return o.name == "ON"
         if vt.kind == "cond" and isinstance(o, X.BoolLit):
             return o.value
-        want = "ON or OFF" if vt.kind == "led" else "true or false"
+        want = "ON or OFF" if vt.kind == "onoff" else "true or false"
         raise LowerError("E012", f"{subject} compares with {want}, not "
                          f"'{X.operand_text(o)}'", span)
 
@@ -327,7 +328,7 @@ class Lowerer:
         s = self._subject(o)
         if s is not None:
             term, ovt = s
-            if ovt.kind in ("led", "cond"):
+            if ovt.kind in ("onoff", "cond"):
                 raise LowerError("E013", f"cannot set {info.name} to a condition", span)
             if info.type == "number" and ovt.kind == "number":
                 return _convert_term(term, self.units, ovt.unit, info.unit, span, delta)
@@ -371,7 +372,7 @@ def _convert_term(term: Term, units: UnitTable, from_unit: str | None, to_unit: 
 
 def _article(kind: str) -> str:
     return {"enum": "an enum", "bool": "a boolean", "number": "a number", "cond": "a condition",
-            "led": "an LED"}.get(kind, "a value")
+            "onoff": "an LED"}.get(kind, "a value")
 
 
 def _values_help(word: str, values: tuple[str, ...]) -> str:

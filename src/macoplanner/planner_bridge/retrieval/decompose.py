@@ -13,6 +13,7 @@ import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
+from macoplanner.ir_schema import kinds as K
 from macoplanner.ir_schema import model as M
 
 TYPES = ("proc", "safe", "param", "rel")
@@ -78,7 +79,7 @@ def decompose(q: str, state: Mapping[str, object], device: M.Device) -> Decompos
                        + (f" when {st}" if st else "")]
     quantities = _QUANTITY.findall(q)
     ranged = [c for c in controls if (ctrl := device.control(c)) is not None
-              and (ctrl.range is not None or ctrl.kind in ("knob", "selector"))]
+              and (ctrl.range is not None or K.of(ctrl.kind).dial)]
     if quantities or ranged:
         target = ", ".join(labels[c] for c in ranged) or q
         demands["param"] = [f"allowed range, unit and tolerance of {target}"
