@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import io
 import json
 from pathlib import Path
@@ -10,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from macoplanner.cli import ltl as cli
+from macoplanner.cli.common import run_verb
 
 
 def _run(*argv: str, stdin: str | None = None,
@@ -21,7 +23,8 @@ def _run(*argv: str, stdin: str | None = None,
     if stdin is not None and monkeypatch is not None:
         monkeypatch.setattr("sys.stdin", io.StringIO(stdin))
     out, err = io.StringIO(), io.StringIO()
-    rc = args.func(args, out=out, err=err)
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = run_verb(args)
     return rc, out.getvalue(), err.getvalue()
 
 

@@ -10,7 +10,6 @@
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
 from macoplanner.checker.verify import CheckResult, to_report
@@ -124,55 +123,38 @@ def trace_lines(result: CheckResult) -> list[str]:
 
 
 def render_json(result: CheckResult) -> str:
-    return to_report(result).model_dump_json(indent=2) + "\n"
+    from macoplanner.grammar.diagnostics import json_text
+
+    return json_text(to_report(result).model_dump(mode="json"))
 
 
 def render_sarif(result: CheckResult, plan_file: str, plan_text: str | None) -> str:
-    from macoplanner import __version__
+    """The findings as diagnostics at their steps in the plan file, through the one SARIF
+    writer; each rule is described by its formula, each result links the manual passage."""
     from macoplanner.compiler.semantics.jsonpos import positions
+    from macoplanner.grammar.diagnostics import (
+        Diagnostic,
+        SarifRule,
+        sarif_location,
+    )
+    from macoplanner.grammar.diagnostics import render_sarif as sarif
 
     pos = positions(plan_text) if plan_text else {}
-    rules: dict[str, dict[str, Any]] = {}
-    results = []
+    rules: dict[str, SarifRule] = {}
+    diags, extras = [], []
     for f in result.findings:
-        if f.rule not in rules:
-            rules[f.rule] = {
-                "id": f.rule,
-                "name": f.rule,
-                "shortDescription": {"text": f"{f.kind} check {f.rule}"},
-                "fullDescription": {"text": f.formula or f.rule},
-                "defaultConfiguration": {"level": "error"},
-            }
+        rules.setdefault(f.rule, SarifRule(f.rule, f.rule, f"{f.kind} check {f.rule}",
+                                           f.formula or f.rule))
         line, col = pos.get(("steps", f.step - 1), pos.get(("steps",), (1, 1)))
-        res: dict[str, Any] = {
-            "ruleId": f.rule,
-            "ruleIndex": list(rules).index(f.rule),
-            "level": "error",
-            "message": {"text": f"step {f.step}: {f.message}"},
-            "locations": [{"physicalLocation": {
-                "artifactLocation": {"uri": plan_file.replace("\\", "/")},
-                "region": {"startLine": line, "startColumn": col},
-            }}],
-            "properties": {"kind": f.kind, "step": f.step},
-        }
+        diags.append(Diagnostic(plan_file, line, col, line, col + 1, "error", f.rule,
+                                f"step {f.step}: {f.message}"))
+        extra: dict[str, Any] = {"properties": {"kind": f.kind, "step": f.step}}
         if f.source is not None:
             file, (a, b), quote = f.source
-            res["relatedLocations"] = [{
-                "id": 0,
-                "physicalLocation": {"artifactLocation": {"uri": file.replace("\\", "/")},
-                                     "region": {"startLine": a, "endLine": b}},
+            extra["relatedLocations"] = [{
+                "id": 0, **sarif_location(file, {"startLine": a, "endLine": b}),
                 "message": {"text": quote or "manual source"},
             }]
-        results.append(res)
-    doc = {
-        "$schema": "https://json.schemastore.org/sarif-2.1.0.json",
-        "version": "2.1.0",
-        "runs": [{
-            "tool": {"driver": {"name": "macoplanner", "version": __version__,
-                                "informationUri": "https://github.com/XinGP/MaCoPlanner",
-                                "rules": list(rules.values())}},
-            "results": results,
-            "properties": {"verdict": result.verdict, "device": result.device},
-        }],
-    }
-    return json.dumps(doc, indent=2) + "\n"
+        extras.append(extra)
+    return sarif(diags, rules=list(rules.values()), extras=extras,
+                 properties={"verdict": result.verdict, "device": result.device})

@@ -1,8 +1,9 @@
-"""The `macoplanner` command: one entry point, one verb per job (DESIGN.md §5).
+"""The `macoplanner` command: one entry point, one verb per job.
 
-Exit codes: 0 success, 1 the answer is no, 2 unusable input, 3 internal error. Verbs import
-their machinery lazily so that `lint`, `fmt`, `check` and `test` start fast and never load
-torch, mujoco or open3d.
+Exit codes (`common.ExitCode`): 0 success, 1 the answer is no, 2 unusable input, 3 internal
+error; `common.run_verb` is the one place that maps errors to them. Verbs import their
+machinery lazily so that `lint`, `fmt`, `check` and `test` start fast and never load torch,
+mujoco or open3d.
 """
 
 from __future__ import annotations
@@ -10,12 +11,9 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable, Sequence
+from typing import NoReturn
 
-EXIT_OK, EXIT_NO, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
-
-
-class UsageError(Exception):
-    """A usage mistake: exit 2 with the message, never a traceback."""
+from macoplanner.cli.common import WITH_SARIF, ExitCode, UsageError, add_format, run_verb
 
 
 def _lint(args: argparse.Namespace) -> int:
@@ -30,14 +28,9 @@ def _fmt(args: argparse.Namespace) -> int:
     return run_fmt(args)
 
 
-def _add_format(p: argparse.ArgumentParser, *extra: str) -> None:
-    p.add_argument("--format", choices=("human", "json", *extra), default="human",
-                   help="output format (default: human)")
-
-
 def _lint_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("paths", nargs="*", metavar="PATH")
-    _add_format(p, "sarif")
+    add_format(p, WITH_SARIF)
     p.add_argument("--fail-level", choices=("error", "warning"), default="error",
                    help="lowest severity that makes the exit code 1 (default: error)")
     p.add_argument("--summary", action="store_true", help="print the inventory of each device")
@@ -53,6 +46,7 @@ def _fmt_arguments(p: argparse.ArgumentParser) -> None:
     mode.add_argument("--check", action="store_true", help="exit 1 if a file is not formatted")
     mode.add_argument("--diff", action="store_true", help="print a unified diff")
     mode.add_argument("--write", action="store_true", help="rewrite files in place (atomic)")
+    add_format(p, what="report")
     p.set_defaults(func=_fmt)
 
 
@@ -108,9 +102,8 @@ def build_parser(argv: Sequence[str] = ()) -> argparse.ArgumentParser:
     return parser
 
 
-def _unavailable(verb: str) -> int:
-    print(f"error: the '{verb}' verb is not part of this installation", file=sys.stderr)
-    return EXIT_INPUT
+def _unavailable(verb: str) -> NoReturn:
+    raise UsageError(f"the '{verb}' verb is not part of this installation")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -122,23 +115,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(e.code or 0)
     if not getattr(args, "func", None):
         parser.print_help()
-        return EXIT_INPUT
-    try:
-        return args.func(args)
-    except UsageError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_INPUT
-    except KeyboardInterrupt:
-        return 130
-    except BrokenPipeError:
-        return EXIT_OK
-    except Exception as e:  # internal error: exit 3, never a verdict
-        import traceback
-
-        print(f"internal error: {type(e).__name__}: {e}", file=sys.stderr)
-        print("this is a bug in macoplanner; details follow", file=sys.stderr)
-        traceback.print_exc(file=sys.stderr)
-        return EXIT_INTERNAL
+        return ExitCode.INPUT
+    return run_verb(args)
 
 
 if __name__ == "__main__":

@@ -3,15 +3,15 @@
 
 Exit 0: accepted; 1: rejected; 2: the plan, the state document or the specs cannot be used
 (with `file:line:col` diagnostics, codes E100–E105); 3: internal error (never a verdict).
-This module imports only argparse at module level; the verifier is imported inside `run`, so
-registering the verb costs nothing.
+At module level only argparse and the shared verb layer are imported; the verifier is imported
+inside `run`, so registering the verb costs nothing.
 """
 
 from __future__ import annotations
 
 import argparse
 
-EXIT_ACCEPTED, EXIT_REJECTED, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+from macoplanner.cli.common import WITH_SARIF, ExitCode, add_format
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -22,8 +22,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the device the plan is for (must agree with the plan's 'device')")
     p.add_argument("--state", metavar="STATE.json",
                    help="state document or device memory; overrides the plan's initial_state")
-    p.add_argument("--format", choices=("human", "json", "sarif"), default="human",
-                   help="output format (default: human)")
+    add_format(p, WITH_SARIF)
     p.add_argument("--trace", action="store_true",
                    help="print the rollout: state per step and trace labels (to stderr unless "
                    "the format is human)")
@@ -34,70 +33,39 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import sys
 
-    try:
-        return _run(args)
-    except _Unusable as e:
-        _print_input_error(e.error, args.format)
-        return EXIT_INPUT
-    except Exception as e:  # internal error: never a verdict
-        import traceback
-
-        print(f"internal error: {type(e).__name__}: {e}", file=sys.stderr)
-        print("this is a bug in macoplanner; the plan is NOT accepted; details follow",
-              file=sys.stderr)
-        traceback.print_exc(file=sys.stderr)
-        return EXIT_INTERNAL
-
-
-class _Unusable(Exception):
-    def __init__(self, error: Exception) -> None:
-        self.error = error
-
-
-def _run(args: argparse.Namespace) -> int:
-    import sys
-
     from macoplanner.compiler.semantics import plans
-    from macoplanner.compiler.semantics.cache import SpecLoadError, UnknownDevice, load_devices
+    from macoplanner.compiler.semantics.cache import UnknownDevice, load_devices
     from macoplanner.compiler.semantics.plans import InputError, Issue
 
+    plan, plan_text = plans.load_plan(args.plan)
+    if args.device is not None and args.device != plan.device:
+        raise InputError([Issue("E102", f"the plan is for device '{plan.device}', but "
+                                f"--device says '{args.device}'", ("device",))],
+                         args.plan, plan_text)
     try:
-        plan, plan_text = plans.load_plan(args.plan)
-        if args.device is not None and args.device != plan.device:
-            raise InputError([Issue("E102", f"the plan is for device '{plan.device}', but "
-                                    f"--device says '{args.device}'", ("device",))],
-                             args.plan, plan_text)
-        try:
-            devices = load_devices(args.specs, only=plan.device, use_cache=not args.no_cache)
-        except UnknownDevice as e:
-            from macoplanner.compiler.semantics.plans import _guess
+        devices = load_devices(args.specs, only=plan.device, use_cache=not args.no_cache)
+    except UnknownDevice as e:
+        raise e.located(args.plan, plan_text) from None
+    cd = devices[plan.device]
+    from macoplanner.compiler.semantics.linked import LinkedDevice
 
-            listing = ", ".join(e.available) or "none"
-            raise InputError([Issue("E102", f"no device '{e.name}' in {', '.join(args.specs)} "
-                                    f"(devices: {listing})", ("device",),
-                                    _guess(e.name, e.available))], args.plan, plan_text) from None
-        cd = devices[plan.device]
-        from macoplanner.compiler.semantics.linked import LinkedDevice
-
-        linked = LinkedDevice(cd)
-        try:
-            actions = plans.normalize(linked, plan.steps)
-        except InputError as e:
-            raise e.located(args.plan, plan_text) from None
-        x0 = _initial(cd, plan, args, plan_text)
-    except (InputError, SpecLoadError) as e:
-        raise _Unusable(e) from None
+    linked = LinkedDevice(cd)
+    try:
+        actions = plans.normalize(linked, plan.steps)
+    except InputError as e:
+        raise e.located(args.plan, plan_text) from None
+    x0 = _initial(cd, plan, args, plan_text)
     from macoplanner.checker.verify import check
     from macoplanner.compiler.semantics.rollout import SpecModelError
 
     try:
         result = check(linked, actions, x0)
     except SpecModelError as e:
-        from macoplanner.grammar.diagnostics import Diagnostic
+        from macoplanner.grammar.diagnostics import Diagnostic, SpecError
 
         d = Diagnostic(cd.files[0] if cd.files else args.specs[0], 1, 1, 1, 2, "error", "E066",
                        f"{cd.name}: the action model cannot be executed: {e}")
-        raise _Unusable(SpecLoadError([d])) from None
+        raise SpecError([d]) from None
     from macoplanner.checker import report
 
     if args.format == "json":
@@ -109,7 +77,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.trace and args.format != "human":
         sys.stderr.write("\n".join(report.trace_lines(result)) + "\n")
     sys.stdout.write(text)
-    return EXIT_ACCEPTED if result.accepted else EXIT_REJECTED
+    return ExitCode.OK if result.accepted else ExitCode.NO
 
 
 def _initial(cd: object, plan: object, args: argparse.Namespace, plan_text: str) -> object:
@@ -130,22 +98,3 @@ def _initial(cd: object, plan: object, args: argparse.Namespace, plan_text: str)
         if mine:
             raise InputError(mine, args.plan, plan_text) from None
         raise InputError(e.issues, args.state, state_text) from None
-
-
-def _print_input_error(e: Exception, fmt: str) -> None:
-    import sys
-
-    from macoplanner.compiler.semantics.cache import SpecLoadError
-    from macoplanner.grammar.diagnostics import render_human, render_json, render_sarif
-
-    if isinstance(e, SpecLoadError):
-        diags, sources = e.diagnostics, e.sources
-    else:
-        diags = e.diagnostics()  # type: ignore[attr-defined]
-        text = getattr(e, "text", None)
-        sources = {e.file: text} if getattr(e, "file", None) and text else {}  # type: ignore[attr-defined]
-    sys.stderr.write(render_human(diags, sources) + "\n")
-    if fmt == "json":
-        sys.stdout.write(render_json(diags) + "\n")
-    elif fmt == "sarif":
-        sys.stdout.write(render_sarif(diags) + "\n")

@@ -7,7 +7,8 @@ it stands for, so a plan from any planner can be mapped back to plan.json) into 
 legal run). `--rules`: `none` = the bare action model (the device's own `requires`), `safety`
 = plus safety clauses, parameter limits and Safety FSMs, `all` (default) = plus every LTLf rule.
 The files are byte-identical from run to run. Exit 0: written; 2: unusable input (specs, task,
-options) with `file:line:col` diagnostics; 3: internal error. Only argparse is imported here.
+options) with `file:line:col` diagnostics; 3: internal error. Only argparse and the shared
+verb layer are imported here.
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-EXIT_OK, EXIT_INPUT = 0, 2
+from macoplanner.cli.common import ExitCode, add_format
+
 DEFAULT_MAX_STATES = 2_000
 
 
@@ -30,8 +32,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="constraints to encode (default: all)")
     p.add_argument("-o", "--output", required=True, metavar="DIR",
                    help="folder for domain.pddl, problem.pddl, actions.json")
-    p.add_argument("--format", choices=("human", "json"), default="human",
-                   help="output format of the summary (default: human)")
+    add_format(p, what="summary")
     p.add_argument("--max-states", type=int, default=DEFAULT_MAX_STATES, metavar="N",
                    help=f"explore at most N abstract states (default {DEFAULT_MAX_STATES}); "
                    "beyond, the PDDL marks the unexplored part")
@@ -40,23 +41,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from macoplanner.compiler.pddl import inputs
-
-    try:
-        return _run(args)
-    except inputs.Unusable as e:
-        inputs.print_unusable(e, args.format)
-        return EXIT_INPUT
-    except Exception as e:  # internal error: exit 3
-        return inputs.internal_error(e)
-
-
-def _run(args: argparse.Namespace) -> int:
-    import json
     import sys
     from pathlib import Path
 
     from macoplanner.compiler.pddl import inputs
+    from macoplanner.grammar.diagnostics import json_text
 
     if args.max_states < 1:
         raise inputs.usage("--max-states must be at least 1")
@@ -67,20 +56,20 @@ def _run(args: argparse.Namespace) -> int:
                                    use_cache=not args.no_cache)
     written = export(handle, resolved, args.rules, out_dir, max_states=args.max_states)
     if args.format == "json":
-        sys.stdout.write(json.dumps(written, indent=2, sort_keys=True) + "\n")
+        sys.stdout.write(json_text(written, sort_keys=True))
     else:
         sys.stdout.write(_human(written))
-    return EXIT_OK
+    return ExitCode.OK
 
 
 def export(handle: Any, resolved: Any, rules: str, out_dir: Any, *,
            max_states: int = DEFAULT_MAX_STATES) -> dict[str, Any]:
     """Explore, build and write the PDDL of a resolved task; the summary as a dict."""
-    import json
     from pathlib import Path
 
     from macoplanner.compiler.pddl import model, writer
     from macoplanner.compiler.pddl.explore import explore_task, level_ids
+    from macoplanner.grammar.diagnostics import json_text
 
     enforced = level_ids(handle.linked.cd, rules)
     ex = explore_task(handle.linked, resolved.x0, resolved.goal, enforced,
@@ -96,8 +85,7 @@ def export(handle: Any, resolved: Any, rules: str, out_dir: Any, *,
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = {"domain.pddl": writer.domain_text(task), "problem.pddl": writer.problem_text(task),
-             "actions.json": json.dumps(action_table(ex, task), indent=2, sort_keys=True)
-             + "\n"}
+             "actions.json": json_text(action_table(ex, task), sort_keys=True)}
     for name, text in files.items():
         (out / name).write_text(text, encoding="utf-8")
     return {

@@ -1,10 +1,12 @@
-"""`macoplanner fmt PATH... [--check|--diff|--write]`.
+"""`macoplanner fmt PATH... [--check|--diff|--write] [--format human|json]`.
 
 Without a flag the formatted text goes to stdout. `--check` lists the files that would change
 (exit 1), `--diff` prints unified diffs (exit 1 on changes), `--write` rewrites files
 atomically. A file with syntax errors is never touched: its diagnostics are printed and the
 exit code is 2. Before anything is printed or written, the output is re-parsed and must give
 the same IR as the input (a formatter bug is an internal error, never a changed spec).
+`--format json` prints one document instead: per file its path, whether it changes and (by
+mode) the formatted text, the diff or whether it was written; and the diagnostics.
 """
 
 from __future__ import annotations
@@ -18,13 +20,12 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from macoplanner.cli.common import ExitCode, UsageError
 from macoplanner.compiler.fmt.printer import format_parsed
-from macoplanner.grammar.diagnostics import Diagnostic, render_human
+from macoplanner.grammar.diagnostics import Diagnostic, json_text, render_human
 from macoplanner.grammar.loader import read_text, spec_files
 from macoplanner.grammar.parser import parse_source
 from macoplanner.ir_schema.compare import semantic_dump
-
-EXIT_OK, EXIT_NO, EXIT_INPUT = 0, 1, 2
 
 
 class FormatterBug(RuntimeError):
@@ -119,24 +120,21 @@ def run_fmt(args: argparse.Namespace) -> int:
         else:
             done.append(Formatted(path, text, out))
     if not files and not diags:
-        print("fmt: no .maco files found", file=sys.stderr)
-        return EXIT_INPUT
+        raise UsageError("no .maco files found")
 
+    mode = next((m for m in ("check", "diff", "write") if getattr(args, m, False)), None)
     changed = [f for f in done if f.changed]
-    if getattr(args, "check", False):
+    written = [f for f in changed if _write(f, diags)] if mode == "write" else []
+    if getattr(args, "format", "human") == "json":
+        sys.stdout.write(json_text(_report(done, diags, mode, written)))
+    elif mode == "check":
         for f in changed:
             print(f"would reformat {f.path}")
-    elif getattr(args, "diff", False):
+    elif mode == "diff":
         for f in changed:
             sys.stdout.write(_diff(f))
-    elif getattr(args, "write", False):
-        for f in changed:
-            try:
-                write_atomic(f.path, f.output, "\r\n" if _uses_crlf(f.path) else "\n")
-            except OSError as e:
-                diags.append(Diagnostic(f.path, 1, 1, 1, 1, "error", "E002",
-                                        f"cannot write {f.path}: {e.strerror or e}"))
-                continue
+    elif mode == "write":
+        for f in written:
             print(f"reformatted {f.path}")
     else:
         for f in done:
@@ -144,13 +142,38 @@ def run_fmt(args: argparse.Namespace) -> int:
 
     if diags:
         print(render_human(diags, sources), file=sys.stderr)
-    modes = ("check", "diff", "write")
-    if any(getattr(args, m, False) for m in modes):
-        verb = "reformatted" if getattr(args, "write", False) else "would be reformatted"
+    if mode is not None:
+        verb = "reformatted" if mode == "write" else "would be reformatted"
         print(f"{len(changed)} file(s) {verb}, {len(done) - len(changed)} already formatted"
               + (f", {len(files) - len(done)} with errors" if diags else ""), file=sys.stderr)
     if diags:
-        return EXIT_INPUT
-    if changed and (getattr(args, "check", False) or getattr(args, "diff", False)):
-        return EXIT_NO
-    return EXIT_OK
+        return ExitCode.INPUT
+    if changed and mode in ("check", "diff"):
+        return ExitCode.NO
+    return ExitCode.OK
+
+
+def _write(f: Formatted, diags: list[Diagnostic]) -> bool:
+    """Rewrite one file; a failure becomes its E002 diagnostic."""
+    try:
+        write_atomic(f.path, f.output, "\r\n" if _uses_crlf(f.path) else "\n")
+    except OSError as e:
+        diags.append(Diagnostic(f.path, 1, 1, 1, 1, "error", "E002",
+                                f"cannot write {f.path}: {e.strerror or e}"))
+        return False
+    return True
+
+
+def _report(done: list[Formatted], diags: list[Diagnostic], mode: str | None,
+            written: list[Formatted]) -> dict[str, object]:
+    files = []
+    for f in done:
+        entry: dict[str, object] = {"path": f.path, "changed": f.changed}
+        if mode is None:
+            entry["formatted"] = f.output
+        elif mode == "diff":
+            entry["diff"] = _diff(f)
+        elif mode == "write":
+            entry["written"] = f in written
+        files.append(entry)
+    return {"files": files, "diagnostics": [d.to_json() for d in diags]}

@@ -11,7 +11,8 @@ plan (up to `MAX_KEPT` per device and check) is written to OUTDIR as `<device>-<
 differed, and the plan before shrinking). The same seed gives the same plans.
 
 Exit 0: no failure; 1: failures (written to OUTDIR); 2: the specs cannot be used or a device
-is unknown; 3: internal error. Only argparse is imported at module level.
+is unknown; 3: internal error. Only argparse and the shared verb layer are imported at module
+level.
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+from macoplanner.cli.common import ExitCode, UsageError, add_format
+
 #: Failures shrunk and written per device and check; later ones are counted, not written
 #: (a badly broken verifier fails on most plans, and each shrink costs hundreds of checks).
 MAX_KEPT = 25
@@ -36,50 +38,27 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="random seed; the same seed gives the same plans (default: 0)")
     p.add_argument("-o", "--output", default="fuzz-failures", metavar="OUTDIR",
                    help="folder for the minimal failing plans (default: fuzz-failures)")
-    p.add_argument("--format", choices=("human", "json"), default="human",
-                   help="output format (default: human)")
+    add_format(p)
 
 
 def run(args: argparse.Namespace) -> int:
     import sys
-
-    try:
-        return _run(args)
-    except _Unusable as e:
-        sys.stderr.write(str(e) + "\n")
-        return EXIT_INPUT
-    except Exception as e:  # internal error
-        import traceback
-
-        print(f"internal error: {type(e).__name__}: {e}", file=sys.stderr)
-        traceback.print_exc(file=sys.stderr)
-        return EXIT_INTERNAL
-
-
-class _Unusable(Exception):
-    pass
-
-
-def _run(args: argparse.Namespace) -> int:
-    import json
-    import sys
     import time
 
+    from macoplanner.compiler.semantics.cache import UnknownDevice
     from macoplanner.compiler.semantics.compiled import CompileError, compile_device
-    from macoplanner.grammar.diagnostics import render_human
+    from macoplanner.grammar.diagnostics import SpecError, json_text
     from macoplanner.grammar.loader import load_spec
 
     if args.examples < 0:
-        raise _Unusable("error: --examples must be 0 or more")
+        raise UsageError("--examples must be 0 or more")
     result = load_spec(args.specs)
     if not result.ok:
-        errors = [d for d in result.diagnostics if d.severity == "error"]
-        raise _Unusable(render_human(errors, result.sources()))
+        raise result.error()
     names = [d.name for d in result.spec.devices]
     for n in args.device or ():
         if n not in names:
-            raise _Unusable(f"error: no device '{n}' in {', '.join(args.specs)} "
-                            f"(devices: {', '.join(names) or 'none'})")
+            raise UnknownDevice(n, names, args.specs)
     reports = []
     for device in result.spec.devices:
         if args.device and device.name not in args.device:
@@ -87,7 +66,7 @@ def _run(args: argparse.Namespace) -> int:
         try:
             cd = compile_device(device)
         except CompileError as e:
-            raise _Unusable(render_human(e.diagnostics, result.sources())) from None
+            raise SpecError(e.diagnostics, result.sources()) from None
         start = time.perf_counter()
         rep = fuzz_device(device, cd, args.examples, args.seed)
         rep["seconds"] = round(time.perf_counter() - start, 2)
@@ -98,10 +77,10 @@ def _run(args: argparse.Namespace) -> int:
                "failures": sum(r["failures"] for r in reports), "written": written}
         for r in doc["devices"]:
             r.pop("kept", None)
-        sys.stdout.write(json.dumps(doc, indent=2) + "\n")
+        sys.stdout.write(json_text(doc))
     else:
         sys.stdout.write(_human(reports, written))
-    return EXIT_FAIL if any(r["failures"] for r in reports) else EXIT_OK
+    return ExitCode.NO if any(r["failures"] for r in reports) else ExitCode.OK
 
 
 def fuzz_device(device: Any, cd: Any, examples: int, seed: int) -> dict[str, Any]:
@@ -174,8 +153,9 @@ def _details(checks: Any, f: Any, small: dict[str, Any]) -> dict[str, Any]:
 
 
 def _write(reports: list[dict[str, Any]], folder: str) -> list[str]:
-    import json
     from pathlib import Path
+
+    from macoplanner.grammar.diagnostics import json_text
 
     written: list[str] = []
     if not any(r["kept"] for r in reports):
@@ -185,12 +165,10 @@ def _write(reports: list[dict[str, Any]], folder: str) -> list[str]:
     for r in reports:
         for i, k in enumerate(r["kept"], 1):
             stem = f"{r['device']}-{i:03d}"
-            (out / f"{stem}.plan.json").write_text(json.dumps(k["plan"], indent=2) + "\n",
-                                                   encoding="utf-8")
+            (out / f"{stem}.plan.json").write_text(json_text(k["plan"]), encoding="utf-8")
             info = {"device": r["device"], "check": k["check"], "message": k["message"],
                     **k["details"], "original_plan": k["original_plan"]}
-            (out / f"{stem}.json").write_text(json.dumps(info, indent=2) + "\n",
-                                              encoding="utf-8")
+            (out / f"{stem}.json").write_text(json_text(info), encoding="utf-8")
             written.append(str(out / f"{stem}.plan.json"))
     return written
 

@@ -1,4 +1,4 @@
-"""The `lint` verb: load, check, render, and turn findings into the exit code (DESIGN.md §5).
+"""The `lint` verb: load, check, render, and turn findings into the exit code.
 
 Exit 0: no finding at or above `--fail-level`; 1: findings; 2: the specs cannot be used
 (unreadable or unparsable files, no files, usage errors) or `--explain` of an unknown code.
@@ -8,21 +8,21 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import json
 import sys
 from collections.abc import Sequence
 from typing import Any
 
+from macoplanner.cli.common import ExitCode, UsageError
 from macoplanner.grammar.diagnostics import (
     SEVERITY_RANK,
     Diagnostic,
     did_you_mean,
+    json_text,
     render_human,
     render_sarif,
     sort_key,
 )
 
-EXIT_OK, EXIT_FINDINGS, EXIT_INPUT = 0, 1, 2
 USAGE = ("usage: macoplanner lint [--format {human,json,sarif}] [--fail-level {error,warning}] "
          "[--summary] [--no-semantic] PATH...\n       macoplanner lint --explain CODE")
 SEMANTIC_MODULE = "macoplanner.compiler.lint.semantic"
@@ -35,20 +35,18 @@ def run_lint(args: argparse.Namespace) -> int:
     paths: Sequence[str] = getattr(args, "paths", None) or []
     if not paths:
         print(USAGE, file=sys.stderr)
-        print("error: lint needs at least one spec file or folder", file=sys.stderr)
-        return EXIT_INPUT
+        raise UsageError("lint needs at least one spec file or folder")
     fmt = getattr(args, "format", "human") or "human"
     from macoplanner.grammar.loader import load_spec, spec_files
 
     files, _ = spec_files(paths)
     result = load_spec(paths)
     if not files and result.ok:
-        print(f"error: no .maco files in {', '.join(paths)}", file=sys.stderr)
-        return EXIT_INPUT
-    if not result.ok:
+        raise UsageError(f"no .maco files in {', '.join(paths)}")
+    if not result.ok:  # the findings of a load are lint's answer, in lint's format
         diags = sorted(set(result.diagnostics), key=sort_key)
         _emit(fmt, diags, result.sources(), len(result.files), None)
-        return EXIT_INPUT
+        return ExitCode.INPUT
 
     from macoplanner.compiler.lint.checks import static_checks
     from macoplanner.compiler.lint.inventory import inventory
@@ -63,7 +61,7 @@ def run_lint(args: argparse.Namespace) -> int:
     _emit(fmt, diags, result.sources(), len(result.files), rows)
     threshold = SEVERITY_RANK[getattr(args, "fail_level", "error") or "error"]
     failing = any(SEVERITY_RANK[d.severity] >= threshold for d in diags)
-    return EXIT_FINDINGS if failing else EXIT_OK
+    return ExitCode.NO if failing else ExitCode.OK
 
 
 def _has_errors(diags: Sequence[Diagnostic]) -> bool:
@@ -86,11 +84,10 @@ def explain_code(code: str) -> int:
     text = explain(code.strip())
     if text is None:
         guess = did_you_mean(code.strip().upper(), CODES)
-        print(f"error: unknown diagnostic code '{code}'"
-              + (f" (did you mean {guess}?)" if guess else ""), file=sys.stderr)
-        return EXIT_INPUT
+        raise UsageError(f"unknown diagnostic code '{code}'"
+                         + (f" (did you mean {guess}?)" if guess else ""))
     print(text)
-    return EXIT_OK
+    return ExitCode.OK
 
 
 def summary_line(diags: Sequence[Diagnostic], files: int) -> str:
@@ -106,12 +103,10 @@ def _emit(fmt: str, diags: list[Diagnostic], sources: dict[str, str], files: int
     if fmt == "json":
         records = [d.to_json() for d in diags]
         doc: Any = records if rows is None else {"diagnostics": records, "summary": rows}
-        print(json.dumps(doc, indent=2))
+        sys.stdout.write(json_text(doc))
     elif fmt == "sarif":
-        sarif = json.loads(render_sarif(diags))
-        if rows is not None:
-            sarif["runs"][0]["properties"] = {"inventory": rows}
-        print(json.dumps(sarif, indent=2))
+        sys.stdout.write(render_sarif(diags, properties=None if rows is None
+                                      else {"inventory": rows}))
     else:
         if diags:
             print(render_human(diags, sources))

@@ -1,4 +1,4 @@
-"""`macoplanner ltl ...`: the LTLf engine on its own (DESIGN.md §5).
+"""`macoplanner ltl ...`: the LTLf engine on its own.
 
     ltl dfa FORMULA [--format dot|json|hoa]      the minimal DFA
     ltl check FORMULA --traces FILE.jsonl        one verdict per trace, as JSON lines
@@ -17,16 +17,12 @@ import sys
 from collections.abc import Sequence
 from typing import Any, TextIO
 
-from macoplanner.grammar.diagnostics import Diagnostic, render_human
+from macoplanner.cli.common import ExitCode, UsageError, add_format
+from macoplanner.grammar.diagnostics import Diagnostic, UnusableInput, json_text
 
-EXIT_OK, EXIT_NO, EXIT_INPUT = 0, 1, 2
 
-
-class _InputError(Exception):
-    def __init__(self, diagnostic: Diagnostic, sources: dict[str, str] | None = None) -> None:
-        super().__init__(diagnostic.message)
-        self.diagnostic = diagnostic
-        self.sources = sources
+def _unusable(d: Diagnostic, text: str) -> UnusableInput:
+    return UnusableInput(diagnostics=[d], sources={d.file: text})
 
 
 def add_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -44,8 +40,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     sub = p.add_subparsers(dest="ltl_verb", metavar="SUBVERB")
     d = sub.add_parser("dfa", help="print the minimal DFA of a formula")
     d.add_argument("formula", metavar="FORMULA")
-    d.add_argument("--format", choices=("dot", "json", "hoa"), default="dot",
-                   help="output format (default: dot)")
+    add_format(d, ("dot", "json", "hoa"))
     c = sub.add_parser("check", help="check traces (JSON lines) against a formula")
     c.add_argument("formula", metavar="FORMULA")
     c.add_argument("--traces", required=True, metavar="FILE.jsonl",
@@ -59,31 +54,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.set_defaults(func=run, _ltl_parser=p)
 
 
-def run(args: argparse.Namespace, out: TextIO | None = None, err: TextIO | None = None) -> int:
+def run(args: argparse.Namespace) -> int:
     """Execute a parsed `ltl` command; returns the exit code."""
-    out = out or sys.stdout
-    err = err or sys.stderr
     verb = getattr(args, "ltl_verb", None)
     if verb is None:
         parser = getattr(args, "_ltl_parser", None)
         if parser is not None:
-            parser.print_usage(err)
-        print("error: ltl needs a sub-verb: dfa, check, sat or equiv", file=err)
-        return EXIT_INPUT
-    try:
-        if verb == "dfa":
-            return _dfa(args, out)
-        if verb == "check":
-            return _check(args, out)
-        if verb == "sat":
-            return _sat(args, out)
-        if verb == "equiv":
-            return _equiv(args, out)
-    except _InputError as e:
-        print(render_human([e.diagnostic], e.sources), file=err)
-        return EXIT_INPUT
-    print(f"error: unknown ltl sub-verb {verb!r}", file=err)
-    return EXIT_INPUT
+            parser.print_usage(sys.stderr)
+        raise UsageError("ltl needs a sub-verb: dfa, check, sat or equiv")
+    sub = {"dfa": _dfa, "check": _check, "sat": _sat, "equiv": _equiv}.get(verb)
+    if sub is None:
+        raise UsageError(f"unknown ltl sub-verb {verb!r}")
+    return sub(args, sys.stdout)
 
 
 # ------------------------------------------------------------------ helpers
@@ -95,9 +77,8 @@ def _formula(text: str, origin: str = "<formula>") -> Any:
     try:
         return parse_formula(text)
     except LtlfSyntaxError as e:
-        d = Diagnostic(origin, e.line, e.column, e.end_line, e.end_column, "error", "E001",
-                       e.message, e.help)
-        raise _InputError(d, {origin: text}) from None
+        raise _unusable(Diagnostic(origin, e.line, e.column, e.end_line, e.end_column, "error",
+                                   "E001", e.message, e.help), text) from None
 
 
 def _letters_json(trace: Sequence[frozenset[str]]) -> list[list[str]]:
@@ -112,7 +93,7 @@ def _dfa(args: argparse.Namespace, out: TextIO) -> int:
     render = {"dot": export.to_dot, "json": export.to_json, "hoa": export.to_hoa}[args.format]
     text = render(dfa)
     out.write(text if text.endswith("\n") else text + "\n")
-    return EXIT_OK
+    return ExitCode.OK
 
 
 def _sat(args: argparse.Namespace, out: TextIO) -> int:
@@ -120,9 +101,9 @@ def _sat(args: argparse.Namespace, out: TextIO) -> int:
 
     dfa = compile_dfa(_formula(args.formula))
     w = dfa.shortest_witness()
-    print(json.dumps({"sat": w is not None,
-                      "witness": _letters_json(w) if w is not None else None}), file=out)
-    return EXIT_OK if w is not None else EXIT_NO
+    out.write(json_text({"sat": w is not None,
+                         "witness": _letters_json(w) if w is not None else None}, lines=True))
+    return ExitCode.OK if w is not None else ExitCode.NO
 
 
 def _equiv(args: argparse.Namespace, out: TextIO) -> int:
@@ -132,11 +113,11 @@ def _equiv(args: argparse.Namespace, out: TextIO) -> int:
     b = compile_dfa(_formula(args.formula2, "<formula2>"))
     t = distinguishing_trace(a, b)
     if t is None:
-        print(json.dumps({"equivalent": True}), file=out)
-        return EXIT_OK
-    print(json.dumps({"equivalent": False, "trace": _letters_json(t),
-                      "accepted_by": "F1" if a.accepts(t) else "F2"}), file=out)
-    return EXIT_NO
+        out.write(json_text({"equivalent": True}, lines=True))
+        return ExitCode.OK
+    out.write(json_text({"equivalent": False, "trace": _letters_json(t),
+                         "accepted_by": "F1" if a.accepts(t) else "F2"}, lines=True))
+    return ExitCode.NO
 
 
 def _check(args: argparse.Namespace, out: TextIO) -> int:
@@ -158,12 +139,12 @@ def _check(args: argparse.Namespace, out: TextIO) -> int:
         if not accepted and ev is None:
             ev = len(trace) - 1
         all_ok = all_ok and accepted
-        print(json.dumps({"accepted": accepted, "earliest_violation": ev}), file=out)
-    return EXIT_OK if all_ok else EXIT_NO
+        out.write(json_text({"accepted": accepted, "earliest_violation": ev}, lines=True))
+    return ExitCode.OK if all_ok else ExitCode.NO
 
 
 def _read_traces(path: str) -> list[list[frozenset[str]]]:
-    """Parse a JSON-lines trace file; any problem is an _InputError pointing into the file."""
+    """Parse a JSON-lines trace file; any problem is an `UnusableInput` pointing into it."""
     name = "<stdin>" if path == "-" else path
     try:
         if path == "-":
@@ -173,9 +154,8 @@ def _read_traces(path: str) -> list[list[frozenset[str]]]:
                 text = fh.read()
     except (OSError, UnicodeDecodeError) as e:
         reason = e.strerror if isinstance(e, OSError) and e.strerror else str(e)
-        raise _InputError(Diagnostic(name, 1, 1, 1, 1, "error", "E002",
-                                     f"cannot read trace file: {reason}"), {name: ""}) from None
-    sources = {name: text}
+        raise _unusable(Diagnostic(name, 1, 1, 1, 1, "error", "E002",
+                                   f"cannot read trace file: {reason}"), "") from None
     traces: list[list[frozenset[str]]] = []
     for n, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
@@ -183,15 +163,15 @@ def _read_traces(path: str) -> list[list[frozenset[str]]]:
         try:
             value = json.loads(line)
         except json.JSONDecodeError as e:
-            raise _InputError(Diagnostic(name, n, e.colno, n, e.colno + 1, "error", "E100",
-                                         f"invalid JSON: {e.msg}"), sources) from None
+            raise _unusable(Diagnostic(name, n, e.colno, n, e.colno + 1, "error", "E100",
+                                       f"invalid JSON: {e.msg}"), text) from None
         problem = _trace_problem(value)
         if problem is not None:
             col = len(line) - len(line.lstrip()) + 1
-            raise _InputError(Diagnostic(
+            raise _unusable(Diagnostic(
                 name, n, col, n, len(line.rstrip()) + 1, "error", "E101", problem,
                 'a trace is a non-empty JSON list of lists of atom texts, e.g. '
-                '[["press(OFF_BUTTON)"], []]'), sources)
+                '[["press(OFF_BUTTON)"], []]'), text)
         traces.append([frozenset(pos) for pos in value])
     return traces
 

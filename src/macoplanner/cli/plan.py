@@ -8,8 +8,8 @@ proposed, and Fast Downward is asked when no procedure fits (`procedure` alone, 
 `fast-downward` alone, when named). The goal is `--goal`, else the postcondition of the
 procedure that best matches the instruction. Exit 0: a plan verified (and only then is a
 plan printed or written); 1: rejected — no plan; 2: unusable input; 3: internal error, never
-a verdict. Only argparse is imported here: torch, sentence-transformers and openai are
-loaded inside `run`.
+a verdict. Only argparse and the shared verb layer are imported here: torch,
+sentence-transformers and openai are loaded inside `run`.
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-EXIT_VERIFIED, EXIT_REJECTED, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+from macoplanner.cli.common import ExitCode, UsageError, add_format
+
 PROPOSERS = ("procedure", "fast-downward", "openai", "scripted")
 CONFIG_NAMES = ("full", "raw-manual", "prompt-safety", "self-refine", "failure-feedback")
 RETRIEVALS = ("dense", "decomp", "typed", "gated", "raw")
@@ -62,66 +63,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="longest answer in tokens (default 1024)")
     p.add_argument("-o", "--output", metavar="PLAN.json",
                    help="write the verified plan here (nothing is written on rejection)")
-    p.add_argument("--format", choices=("human", "json"), default="human",
-                   help="output format (default: human)")
+    add_format(p)
     p.add_argument("--no-cache", action="store_true",
                    help="compile the specs afresh, without the on-disk cache")
 
 
-class _Usage(Exception):
-    """Bad input with a message (exit 2)."""
-
-
-def run(args: argparse.Namespace) -> int:
-    import sys
-
-    try:
-        return _run(args)
-    except _Usage as e:
-        print(f"error: {e}", file=sys.stderr)
-        return EXIT_INPUT
-    except Exception as e:
-        from macoplanner.compiler.semantics.cache import SpecLoadError
-        from macoplanner.compiler.semantics.plans import InputError
-
-        if isinstance(e, InputError | SpecLoadError):
-            _print_diagnostics(e)
-            return EXIT_INPUT
-        import traceback
-
-        print(f"internal error: {type(e).__name__}: {e}", file=sys.stderr)
-        print("this is a bug in macoplanner; NO plan is accepted; details follow",
-              file=sys.stderr)
-        traceback.print_exc(file=sys.stderr)
-        return EXIT_INTERNAL
-
-
-def _print_diagnostics(e: Any) -> None:
-    import sys
-
-    from macoplanner.compiler.semantics.cache import SpecLoadError
-    from macoplanner.grammar.diagnostics import render_human
-
-    if isinstance(e, SpecLoadError):
-        sys.stderr.write(render_human(e.diagnostics, e.sources) + "\n")
-        return
-    sources = {e.file: e.text} if e.file and e.text else {}
-    sys.stderr.write(render_human(e.diagnostics(), sources) + "\n")
-
-
 def _check_args(args: argparse.Namespace) -> None:
     if not args.instruction.strip():
-        raise _Usage("the instruction is empty")
+        raise UsageError("the instruction is empty")
     if args.max_repairs < 0:
-        raise _Usage("--max-repairs must be 0 or more")
+        raise UsageError("--max-repairs must be 0 or more")
     if args.k < 1:
-        raise _Usage("--k must be at least 1")
+        raise UsageError("--k must be at least 1")
     if args.script is not None and args.proposer not in (None, "scripted"):
-        raise _Usage("--script goes with --proposer scripted")
+        raise UsageError("--script goes with --proposer scripted")
     if args.script is not None and args.proposer is None:
         args.proposer = "scripted"
     if args.proposer == "scripted" and not args.script:
-        raise _Usage("--proposer scripted needs --script FILE ...")
+        raise UsageError("--proposer scripted needs --script FILE ...")
 
 
 def _read_goal(arg: str | None) -> tuple[Any, str | None, dict[str, Any]]:
@@ -150,21 +109,21 @@ def _read_goal(arg: str | None) -> tuple[Any, str | None, dict[str, Any]]:
     try:
         return condition_of(arg), None, {}
     except GoalError as e:
-        raise _Usage(f"--goal: {e}") from None
+        raise UsageError(f"--goal: {e}") from None
 
 
-def _run(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     import sys
 
     from macoplanner.compiler.semantics.cache import UnknownDevice
     from macoplanner.compiler.semantics.plans import read_json
-    from macoplanner.planner_bridge.goal import Goal, GoalError, check_goal
+    from macoplanner.planner_bridge.goal import Goal, check_goal
 
     _check_args(args)
     goal_expr, goal_device, base_state = _read_goal(args.goal)
     _, document = read_json(args.state)
     if goal_device is not None and args.device is not None and goal_device != args.device:
-        raise _Usage(f"--goal is a task for '{goal_device}', --device says '{args.device}'")
+        raise UsageError(f"--goal is a task for '{goal_device}', --device says '{args.device}'")
     script = None
     if args.proposer == "scripted":
         from macoplanner.planner_bridge.scripted import read_script
@@ -176,18 +135,13 @@ def _run(args: argparse.Namespace) -> int:
         session = open_session(args.specs, args.device or goal_device, document, base_state,
                                use_cache=not args.no_cache)
     except UnknownDevice as e:
-        listing = ", ".join(e.available) or "none"
-        if not e.name:
-            raise _Usage(f"which device? the specs have {listing}; give --device") from None
-        raise _Usage(f"no device '{e.name}' in {', '.join(args.specs)} (devices: "
-                     f"{listing})") from None
+        if e.name:
+            raise
+        raise UsageError(f"{e}; give --device") from None
     goal = None
     if goal_expr is not None:
         goal = Goal(goal_expr, f"--goal {args.goal}")
-        try:
-            check_goal(goal, session.linked)
-        except GoalError as e:
-            raise _Usage(str(e)) from None
+        check_goal(goal, session.linked)
     from macoplanner.planner_bridge.loop import CONFIGS
 
     config = CONFIGS[args.config]
@@ -229,7 +183,7 @@ def _run(args: argparse.Namespace) -> int:
         sys.stdout.write(report_human(outcome, human_info, evidence))
     if outcome.verdict == "verified" and args.output:
         _write_plan(args.output, outcome.plan)
-    return EXIT_VERIFIED if outcome.verdict == "verified" else EXIT_REJECTED
+    return ExitCode.OK if outcome.verdict == "verified" else ExitCode.NO
 
 
 def _write_plan(path: str, plan: Any) -> None:
@@ -251,19 +205,15 @@ def _matching_procedure(session: Any, instruction: str, evidence: Any) -> str | 
 
 
 def _chat(args: argparse.Namespace) -> Any:
-    from macoplanner.planner_bridge.llm import ChatClient, LLMConfigError, LLMSettings
+    from macoplanner.planner_bridge.llm import ChatClient, LLMSettings
 
-    try:
-        settings = LLMSettings.resolve(args.llm_base_url, args.llm_model, args.llm_api_key,
-                                       timeout_s=args.llm_timeout,
-                                       max_tokens=args.llm_max_tokens)
-    except LLMConfigError as e:
-        raise _Usage(str(e)) from None
+    settings = LLMSettings.resolve(args.llm_base_url, args.llm_model, args.llm_api_key,
+                                   timeout_s=args.llm_timeout, max_tokens=args.llm_max_tokens)
     try:
         return ChatClient(settings)
     except ImportError:
-        raise _Usage("the openai proposer needs the 'openai' package (pip install "
-                     "'macoplanner[llm]')") from None
+        raise UsageError("the openai proposer needs the 'openai' package (pip install "
+                         "'macoplanner[llm]')") from None
 
 
 def _proposer(args: argparse.Namespace, session: Any, goal: Any, matched: str | None,
@@ -298,8 +248,8 @@ def _fast_downward(specs: list[str]) -> Any:
     try:
         from macoplanner.planner_bridge.fast_downward import FastDownwardProposer
     except ImportError as e:
-        raise _Usage(f"the fast-downward proposer is not available ({e}); pip install "
-                     "'macoplanner[pddl]'") from None
+        raise UsageError(f"the fast-downward proposer is not available ({e}); pip install "
+                         "'macoplanner[pddl]'") from None
     return FastDownwardProposer(specs)
 
 

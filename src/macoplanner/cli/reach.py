@@ -11,7 +11,7 @@ JSON: {"reachable": bool, "plan": plan.json or null, "blocking": [[ids...], ...]
 "bare_model_reachable": bool}. Exit 0 reachable, 1 unreachable, 2 unusable input (or a task
 too large to decide within --max-states), 3 internal error — including a disagreement between
 the planner and the verifier, which is a bug and is printed with both views.
-Only argparse is imported here.
+Only argparse and the shared verb layer are imported here.
 """
 
 from __future__ import annotations
@@ -19,15 +19,14 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-EXIT_REACHABLE, EXIT_UNREACHABLE, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+from macoplanner.cli.common import ExitCode, add_format
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("task", metavar="TASK.json", help="device, initial_state and goal")
     p.add_argument("--specs", required=True, metavar="DIR", action="append",
                    help="spec folder or file (repeatable)")
-    p.add_argument("--format", choices=("human", "json"), default="human",
-                   help="output format (default: human)")
+    add_format(p)
     p.add_argument("--pddl-out", metavar="DIR",
                    help="also write the PDDL Fast Downward solved (domain.pddl, problem.pddl)")
     p.add_argument("--max-states", type=int, default=None, metavar="N",
@@ -37,31 +36,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from macoplanner.compiler.pddl import inputs
-
-    try:
-        return _run(args)
-    except inputs.Unusable as e:
-        inputs.print_unusable(e, args.format)
-        return EXIT_INPUT
-    except Exception as e:
-        from macoplanner.planner_bridge.refine import Disagreement
-
-        if isinstance(e, Disagreement):
-            _print_disagreement(e)
-            return EXIT_INTERNAL
-        return inputs.internal_error(e)
-
-
-def _run(args: argparse.Namespace) -> int:
-    import json
     import sys
     from pathlib import Path
 
     from macoplanner.compiler.pddl import inputs
     from macoplanner.compiler.pddl.explore import MAX_NODES, AbstractionTooLarge
+    from macoplanner.grammar.diagnostics import json_text
     from macoplanner.planner_bridge import diagnose
     from macoplanner.planner_bridge import fast_downward as fdp
+    from macoplanner.planner_bridge.refine import Disagreement
 
     handle, resolved = inputs.load(args.specs, args.task, use_cache=not args.no_cache)
     cap = args.max_states or MAX_NODES
@@ -77,6 +60,9 @@ def _run(args: argparse.Namespace) -> int:
         raise inputs.usage(f"{e}: cannot decide this task within {cap} abstract states "
                            "(raise --max-states, or narrow the initial state)", "E105",
                            args.task) from None
+    except Disagreement as e:  # a bug: both views first, then the internal error
+        _print_disagreement(e)
+        raise
     if args.pddl_out:
         out = Path(args.pddl_out)
         out.mkdir(parents=True, exist_ok=True)
@@ -89,10 +75,10 @@ def _run(args: argparse.Namespace) -> int:
         "bare_model_reachable": True if sol.reachable else bool(diag and diag.bare_reachable),
     }
     if args.format == "json":
-        sys.stdout.write(json.dumps(doc, indent=2) + "\n")
+        sys.stdout.write(json_text(doc))
     else:
         sys.stdout.write(human(handle, resolved, sol, diag))
-    return EXIT_REACHABLE if sol.reachable else EXIT_UNREACHABLE
+    return ExitCode.OK if sol.reachable else ExitCode.NO
 
 
 def _step_text(handle: Any, a: Any) -> str:
@@ -153,7 +139,7 @@ def _v(v: Any) -> str:
 def _print_disagreement(e: Any) -> None:
     import sys
 
-    print(f"internal error: planner and verifier disagree: {e}", file=sys.stderr)
+    print(f"planner and verifier disagree: {e}", file=sys.stderr)
     print("this is a bug in macoplanner's PDDL encoding; the plan is NOT accepted", file=sys.stderr)
     if e.plan:
         print("planner's plan:", file=sys.stderr)

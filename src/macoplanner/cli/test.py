@@ -3,8 +3,8 @@
 Runs the tests written inside spec files (see `testrun`) and prints pass/fail per test and
 rule coverage per device. Exit 0: every test passes (and coverage reaches the threshold);
 1: a test fails or a device's coverage is below the threshold; 2: the specs cannot be
-loaded or a test cannot run (it names unknown things); 3: internal error. Only argparse is
-imported at module level.
+loaded or a test cannot run (it names unknown things); 3: internal error. Only argparse and
+the shared verb layer are imported at module level.
 """
 
 from __future__ import annotations
@@ -12,13 +12,12 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+from macoplanner.cli.common import ExitCode, add_format
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("paths", nargs="+", metavar="PATH", help="spec files or folders")
-    p.add_argument("--format", choices=("human", "json"), default="human",
-                   help="output format (default: human)")
+    add_format(p)
     p.add_argument("--coverage-threshold", type=float, default=None, metavar="N",
                    help="exit 1 if a device's rule coverage is below N percent")
     p.add_argument("--device", metavar="NAME", action="append",
@@ -28,31 +27,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import sys
 
-    try:
-        return _run(args)
-    except Exception as e:  # internal error
-        import traceback
-
-        print(f"internal error: {type(e).__name__}: {e}", file=sys.stderr)
-        traceback.print_exc(file=sys.stderr)
-        return EXIT_INTERNAL
-
-
-def _run(args: argparse.Namespace) -> int:
-    import json
-    import sys
-
     from macoplanner.checker.testrun import run_device
     from macoplanner.compiler.semantics.compiled import CompileError, compile_device
     from macoplanner.compiler.semantics.linked import LinkedDevice
-    from macoplanner.grammar.diagnostics import render_human
+    from macoplanner.grammar.diagnostics import SpecError, json_text
     from macoplanner.grammar.loader import load_spec
 
     result = load_spec(args.paths)
     if not result.ok:
-        errors = [d for d in result.diagnostics if d.severity == "error"]
-        sys.stderr.write(render_human(errors, result.sources()) + "\n")
-        return EXIT_INPUT
+        raise result.error()
     runs = []
     for device in result.spec.devices:
         if args.device and device.name not in args.device:
@@ -60,22 +43,21 @@ def _run(args: argparse.Namespace) -> int:
         try:
             cd = compile_device(device)
         except CompileError as e:
-            sys.stderr.write(render_human(e.diagnostics, result.sources()) + "\n")
-            return EXIT_INPUT
+            raise SpecError(e.diagnostics, result.sources()) from None
         runs.append(run_device(LinkedDevice(cd), device))
     threshold = args.coverage_threshold
     if args.format == "json":
-        sys.stdout.write(json.dumps(_json(runs, threshold), indent=2) + "\n")
+        sys.stdout.write(json_text(_json(runs, threshold)))
     else:
         sys.stdout.write(_human(runs, threshold))
     outcomes = [o for r in runs for o in r.outcomes]
-    if any(o.error for o in outcomes):
-        return EXIT_INPUT
+    if any(o.error for o in outcomes):  # a test that cannot run: the spec's input is unusable
+        return ExitCode.INPUT
     if any(not o.passed for o in outcomes):
-        return EXIT_FAIL
+        return ExitCode.NO
     if threshold is not None and any(r.coverage < threshold for r in runs):
-        return EXIT_FAIL
-    return EXIT_OK
+        return ExitCode.NO
+    return ExitCode.OK
 
 
 def _fmt_finding(f: Any) -> str:

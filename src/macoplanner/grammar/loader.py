@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from macoplanner.grammar.diagnostics import Diagnostic
+from macoplanner.grammar.diagnostics import Diagnostic, SpecError
 from macoplanner.grammar.parser import DeviceBlock, ParsedFile, parse_source
 from macoplanner.ir_schema import model as M
 
@@ -37,6 +37,10 @@ class LoadResult:
 
     def sources(self) -> dict[str, str]:
         return {f: pf.text for f, pf in self.files.items()}
+
+    def error(self) -> SpecError:
+        """Why a load that is not `ok` cannot be used: its errors, with their sources."""
+        return SpecError([d for d in self.diagnostics if d.severity == "error"], self.sources())
 
 
 def display_path(p: Path | str) -> str:

@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from macoplanner.grammar.diagnostics import UnusableInput
 from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import model as M
 
@@ -31,7 +32,7 @@ class Goal:
         return X.to_text(self.condition)
 
 
-class GoalError(ValueError):
+class GoalError(UnusableInput, ValueError):
     """An explicit goal that names unknown things or does not parse (exit 2)."""
 
 

@@ -14,13 +14,15 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
+from macoplanner.grammar.diagnostics import UnusableInput
+
 ENV_BASE_URL = "MACOPLANNER_LLM_BASE_URL"
 ENV_MODEL = "MACOPLANNER_LLM_MODEL"
 ENV_API_KEY = "MACOPLANNER_LLM_API_KEY"
 NO_KEY = "not-needed"  # local servers ignore the key; the client insists on one
 
 
-class LLMConfigError(ValueError):
+class LLMConfigError(UnusableInput, ValueError):
     """Missing or unusable endpoint settings (a usage error)."""
 
 

@@ -8,9 +8,9 @@ verifier's findings at the steps they concern, then the final plan or the reject
 
 from __future__ import annotations
 
-import json
 from typing import Any
 
+from macoplanner.grammar.diagnostics import json_text
 from macoplanner.planner_bridge.loop import Candidate, Outcome
 
 
@@ -50,7 +50,7 @@ def report_json(outcome: Outcome, info: dict[str, Any], evidence: Any) -> str:
             "candidate": outcome.decided.attempt if outcome.decided is not None else None,
         },
     }
-    return json.dumps(doc, indent=2, ensure_ascii=False) + "\n"
+    return json_text(doc)
 
 
 def _step_text(step: Any) -> str:

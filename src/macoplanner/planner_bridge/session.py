@@ -141,22 +141,21 @@ def open_session(specs: Sequence[str], device: str | None, document: Any,
                  base_state: Mapping[str, Any] | None = None, *,
                  use_cache: bool = True) -> Session:
     """Load the specs, pick the device, abstract the state. Raises the checker's
-    `SpecLoadError` / `InputError` for unusable input, `UnknownDevice` for a wrong name."""
+    `SpecError` / `InputError` for unusable input, `UnknownDevice` for a wrong name."""
     from macoplanner.checker.verify import Verifier
     from macoplanner.compiler.semantics.abstraction import abstract
-    from macoplanner.compiler.semantics.cache import SpecLoadError, UnknownDevice, load_devices
+    from macoplanner.compiler.semantics.cache import UnknownDevice, load_devices
 
     result = load_ir(specs)
     if not result.ok:
-        errors = [d for d in result.diagnostics if d.severity == "error"]
-        raise SpecLoadError(errors, result.sources())
+        raise result.error()
     names = [d.name for d in result.spec.devices]
     name = device or infer_device(result.spec, document)
     if name is None:
         raise UnknownDevice("", names)
     ir = result.spec.device(name)
     if ir is None:
-        raise UnknownDevice(name, names)
+        raise UnknownDevice(name, names, specs)
     compiled = load_devices(list(specs), only=name, use_cache=use_cache)[name]
     verifier = Verifier(compiled)
     x0 = abstract(compiled, dict(base_state or {}), document)

@@ -27,7 +27,7 @@ class DeviceHandle:
 
 def load_device(specs: list[str] | str, device: str, *, use_cache: bool = True
                 ) -> DeviceHandle:
-    """Raises the checker's `SpecLoadError` / `UnknownDevice` for unusable specs."""
+    """Raises the checker's `SpecError` / `UnknownDevice` for unusable specs."""
     from macoplanner.compiler.pddl.grounding import needs_rotation_values
     from macoplanner.compiler.semantics.cache import load_devices
 

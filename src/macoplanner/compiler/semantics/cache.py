@@ -16,29 +16,39 @@ import hashlib
 import os
 import pickle
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.compiler.semantics.compiled import CompiledDevice
+from macoplanner.grammar.diagnostics import SpecError, UnusableInput
+
+if TYPE_CHECKING:
+    from macoplanner.compiler.semantics.plans import InputError
 
 FORMAT = 7
 _PKG = Path(__file__).resolve().parents[2]  # src/macoplanner
 
 
-class SpecLoadError(Exception):
-    """Specs that cannot be parsed or compiled (exit 2); carries diagnostics and sources."""
+class UnknownDevice(UnusableInput):
+    """No device of that name in the specs (`name` empty: none was named and none could be
+    inferred); `located` turns it into an issue of the document that named the device."""
 
-    def __init__(self, diagnostics: list[Any], sources: dict[str, str] | None = None) -> None:
-        self.diagnostics = diagnostics
-        self.sources = sources or {}
-        super().__init__("; ".join(d.message for d in diagnostics))
-
-
-class UnknownDevice(Exception):
-    def __init__(self, name: str, available: list[str]) -> None:
+    def __init__(self, name: str, available: list[str],
+                 specs: Sequence[str | Path] = ()) -> None:
         self.name = name
         self.available = available
-        super().__init__(f"unknown device '{name}'")
+        listing = ", ".join(available) or "none"
+        where = f" in {', '.join(str(p) for p in specs)}" if specs else ""
+        super().__init__(f"no device '{name}'{where} (devices: {listing})" if name
+                         else f"which device? the specs have {listing}")
+
+    def located(self, file: str, text: str | None,
+                path: tuple[str | int, ...] = ("device",)) -> InputError:
+        from macoplanner.compiler.semantics.plans import InputError, Issue, _guess
+
+        return InputError([Issue("E102", str(self), path, _guess(self.name, self.available))],
+                          file, text)
 
 
 def cache_dir() -> Path:
@@ -117,7 +127,8 @@ def _write_entry(path: Path, entry: dict[str, Any]) -> None:
 def load_devices(specs: str | Path | list[str | Path], *, only: str | None = None,
                  use_cache: bool = True) -> dict[str, CompiledDevice]:
     """Compiled devices of the spec files/folders `specs` (all, or just `only`)."""
-    paths = [Path(p) for p in (specs if isinstance(specs, list) else [specs])]
+    given = specs if isinstance(specs, list) else [specs]
+    paths = [Path(p) for p in given]
     files = _listing(paths)
     keyed = _key(files) if use_cache and all(p.exists() for p in paths) else None
     entry_path = cache_dir() / f"check-{keyed[0]}.pickle" if keyed else None
@@ -125,11 +136,11 @@ def load_devices(specs: str | Path | list[str | Path], *, only: str | None = Non
     if entry is not None:
         names = entry["names"]
         if only is not None and only not in names:
-            raise UnknownDevice(only, names)
+            raise UnknownDevice(only, names, given)
         wanted = [only] if only is not None else names
         if all(n in entry["devices"] for n in wanted):
             return {n: entry["devices"][n] for n in wanted}
-    compiled, names, deps = _compile(paths, only)
+    compiled, names, deps = _compile(paths, only, given)
     if entry_path is not None and keyed is not None:
         devices = dict(entry["devices"]) if entry is not None else {}
         devices.update(compiled)
@@ -138,18 +149,17 @@ def load_devices(specs: str | Path | list[str | Path], *, only: str | None = Non
     return compiled
 
 
-def _compile(paths: list[Path], only: str | None
+def _compile(paths: list[Path], only: str | None, given: Sequence[str | Path]
              ) -> tuple[dict[str, CompiledDevice], list[str], dict[str, str]]:
     from macoplanner.compiler.semantics.compiled import CompileError, compile_device
     from macoplanner.grammar.loader import load_spec
 
     result = load_spec([str(p) for p in paths])
     if not result.ok:
-        errors = [d for d in result.diagnostics if d.severity == "error"]
-        raise SpecLoadError(errors, result.sources())
+        raise result.error()
     names = [d.name for d in result.spec.devices]
     if only is not None and only not in names:
-        raise UnknownDevice(only, names)
+        raise UnknownDevice(only, names, given)
     out: dict[str, CompiledDevice] = {}
     for d in result.spec.devices:
         if only is not None and d.name != only:
@@ -157,7 +167,7 @@ def _compile(paths: list[Path], only: str | None
         try:
             out[d.name] = compile_device(d)
         except CompileError as e:
-            raise SpecLoadError(e.diagnostics, result.sources()) from None
+            raise SpecError(e.diagnostics, result.sources()) from None
     deps = {}
     for f in result.files:
         try:

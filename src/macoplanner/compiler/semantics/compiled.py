@@ -20,17 +20,14 @@ from macoplanner.compiler.semantics.patterns import PatternTable, pattern_key
 from macoplanner.compiler.semantics.symtab import ControlInfo, SlotInfo, Source, Symbols
 from macoplanner.compiler.semantics.unitconv import UnitTable, build_table
 from macoplanner.compiler.semantics.values import fmt_number
+from macoplanner.grammar.diagnostics import SpecError
 
 #: Rules with more atoms than this are tabulated lazily at check time instead of compile time.
 MAX_TABULATED_ATOMS = 10
 
 
-class CompileError(Exception):
-    """The spec cannot be compiled for checking; carries `Diagnostic`s (exit 2)."""
-
-    def __init__(self, diagnostics: list[Any]) -> None:
-        self.diagnostics = diagnostics
-        super().__init__("; ".join(d.message for d in diagnostics))
+class CompileError(SpecError):
+    """The spec loads but cannot be compiled for checking; carries `Diagnostic`s (exit 2)."""
 
 
 @dataclass(frozen=True)
@@ -515,7 +512,6 @@ class _Compiler:
     # -- LTLf rules
     def rules(self, sym: Symbols, low: C.Lowerer) -> tuple[list[AtomC], list[RuleC]]:
         from macoplanner.compiler import ltlf
-        from macoplanner.grammar.diagnostics import SpecError
         from macoplanner.grammar.parser import parse_condition
         from macoplanner.ir_schema import expr as X
 

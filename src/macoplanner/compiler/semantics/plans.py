@@ -18,6 +18,7 @@ from typing import Any
 from macoplanner.compiler.semantics.jsonpos import locate, path_text
 from macoplanner.compiler.semantics.linked import LinkedDevice
 from macoplanner.compiler.semantics.patterns import Action
+from macoplanner.grammar.diagnostics import Diagnostic, UnusableInput
 
 JsonPath = tuple[str | int, ...]
 
@@ -32,8 +33,9 @@ class Issue:
     column: int | None = None
 
 
-class InputError(Exception):
-    """An input document that cannot be used (exit 2)."""
+class InputError(UnusableInput):
+    """An input document that cannot be used (exit 2): one `Issue` per problem, located in
+    `file` (its `text` gives line and column of each JSON path) once the caller knows it."""
 
     def __init__(self, issues: list[Issue], file: str | None = None, text: str | None = None):
         self.issues = issues
@@ -44,9 +46,8 @@ class InputError(Exception):
     def located(self, file: str, text: str | None) -> InputError:
         return InputError(self.issues, self.file or file, self.text if self.text else text)
 
-    def diagnostics(self) -> list[Any]:
-        from macoplanner.grammar.diagnostics import Diagnostic
-
+    @property
+    def diagnostics(self) -> list[Diagnostic]:
         out = []
         file = self.file or "<input>"
         for i in self.issues:
@@ -60,6 +61,10 @@ class InputError(Exception):
             out.append(Diagnostic(file, line, col, line, col + 1, "error", i.code,
                                   where + i.message, i.help))
         return out
+
+    @property
+    def sources(self) -> dict[str, str]:
+        return {self.file: self.text} if self.file and self.text else {}
 
 
 def _guess(word: str, pool: Any) -> str | None:

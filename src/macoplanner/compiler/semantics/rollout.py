@@ -38,13 +38,14 @@ from macoplanner.compiler.semantics.findings import (
 from macoplanner.compiler.semantics.linked import StepPlan, View
 from macoplanner.compiler.semantics.patterns import Action
 from macoplanner.compiler.semantics.values import UNKNOWN, value_text
+from macoplanner.grammar.diagnostics import UnusableInput
 
 MAX_AUTO_FIRINGS = 100
 _MISSING = object()
 _NONE: frozenset[int] = frozenset()
 
 
-class SpecModelError(Exception):
+class SpecModelError(UnusableInput):
     """The spec's action model cannot be executed (conflicting effects, an auto cycle): the
     spec, not the plan, is at fault (exit 2)."""
 
