@@ -3,7 +3,7 @@
 * human: the plan, one line per step, the violating steps marked `>>` with each violation, the
   rule's text and the manual's quote; `--trace` adds the rollout (state per step, the labels
   of each trace position, automatic transitions).
-* json: exactly the DESIGN.md §5 report (`ir_schema.plan.CheckReport`).
+* json: exactly the check report (`ir_schema.plan.CheckReport`).
 * sarif: SARIF 2.1.0, one result per violation, located at the step in the plan file, with
   the manual passage as a related location.
 """

@@ -27,7 +27,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="spec folder or file (repeatable)")
     p.add_argument("--device", required=True, metavar="NAME", help="the device to export")
     p.add_argument("--task", metavar="TASK.json",
-                   help="initial state and goal (DESIGN.md §5 task.json)")
+                   help="initial state and goal (a task.json)")
     p.add_argument("--rules", choices=("none", "safety", "all"), default="all",
                    help="constraints to encode (default: all)")
     p.add_argument("-o", "--output", required=True, metavar="DIR",
