@@ -250,10 +250,11 @@ def block_problems(block: Block, tmp: Path, capsys: pytest.CaptureFixture[str]) 
                 problems.append(f"`macoplanner check {name} --state` exits {rc}")
     elif block.stem == "task":
         from macoplanner.compiler.pddl import inputs
+        from macoplanner.grammar.diagnostics import UnusableInput
 
         try:
             inputs.load([str(SPECS)], str(path))
-        except inputs.Unusable as e:
+        except UnusableInput as e:
             problems.append(f"the task cannot be used: {e}")
     return problems
 
