@@ -97,7 +97,8 @@ def guard_var(text: str) -> Function:
 
 
 class Workspace:
-    """A manager laid out as atom slots `a0..a{k-1}`, then `last`, then closure vars `c0...`."""
+    """A manager laid out as atom slots `a0..a{k-1}`, then `last`, then closure vars `c0...`
+    and scratch vars `z0...` (declared on demand, so these two may interleave)."""
 
     def __init__(self, atom_slots: int) -> None:
         self.bdd = new_manager()
@@ -105,6 +106,7 @@ class Workspace:
         self.bdd.declare(*(f"a{i}" for i in range(atom_slots)), "last")
         self.last_level = self.bdd.level_of_var("last")
         self.closure_vars = 0
+        self.scratch_vars = 0
         self.true = self.bdd.true
         self.false = self.bdd.false
         self.last = self.bdd.var("last")
@@ -113,6 +115,12 @@ class Workspace:
         if n > self.closure_vars:
             self.bdd.declare(*(f"c{i}" for i in range(self.closure_vars, n)))
             self.closure_vars = n
+
+    def ensure_scratch(self, n: int) -> None:
+        """Scratch variables `z0...` (at the bottom; a translation orders them as it likes)."""
+        if n > self.scratch_vars:
+            self.bdd.declare(*(f"z{i}" for i in range(self.scratch_vars, n)))
+            self.scratch_vars = n
 
 
 _WORKSPACE: Workspace | None = None
