@@ -68,6 +68,14 @@ def cofactors(u: Function) -> tuple[Function, Function]:
     return lo, hi
 
 
+def restrict(u: Function, care: Function) -> Function:
+    """A function agreeing with `u` wherever `care` holds, usually smaller (Coudert-Madre);
+    `u` itself where the backend lacks the operation."""
+    if BACKEND == "cudd":
+        return _dd.restrict(u, care)
+    return u  # pragma: no cover
+
+
 # ------------------------------------------------------------------ guard manager
 
 _GUARD: Any = None

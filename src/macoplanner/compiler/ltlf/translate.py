@@ -230,10 +230,13 @@ class _Translation:
 
     def _compose(self, u: Function, sub: dict[str, Function],
                  memo: dict[Function, Function]) -> Function:
-        """`u[c := sub] & K`, by Shannon expansion over u's nodes (`ite` with confined
-        operands stays confined, so no intermediate BDD leaves the care set, unlike a plain
-        vector composition). `memo` may be shared between calls with the same `sub`."""
+        """`u[c := sub] & K` for `u` over closure vars, by Shannon expansion over u's nodes
+        (`ite` with confined operands stays confined, so no intermediate BDD leaves the care
+        set, unlike a plain vector composition). Every unfolded vector lies in R, so `u` is
+        first simplified where R is false, which leaves the result as it is. `memo` may be
+        shared between calls with the same `sub`."""
         b = self.bdd
+        u = bdd_backend.restrict(u, self.care_next)
         if not memo:
             memo[b.true] = self.care
             memo[b.false] = b.false
