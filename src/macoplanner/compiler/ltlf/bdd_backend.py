@@ -16,17 +16,40 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import sys
 from collections.abc import Iterator
 from typing import Any
 
-try:  # pragma: no cover - depends on how dd was built
-    from dd import cudd as _dd
 
-    BACKEND = "cudd"
-except ImportError:  # pragma: no cover
-    from dd import autoref as _dd  # type: ignore[no-redef]
+def _import_dd() -> tuple[Any, str]:
+    """`dd.cudd` (else the pure-Python `dd.autoref`), loaded without networkx.
 
-    BACKEND = "autoref"
+    dd imports networkx at import time only for plotting helpers we never call, and that
+    import is most of this engine's start-up (~0.15 s of ~0.25 s). Unless networkx is already
+    loaded, it is hidden while dd loads (a `None` module entry makes `import networkx` fail,
+    which dd tolerates) and unhidden right after, so later imports of networkx work."""
+    hide = "networkx" not in sys.modules
+    if hide:
+        sys.modules["networkx"] = None  # type: ignore[assignment]
+    try:
+        try:
+            from dd import cudd
+
+            return cudd, "cudd"
+        except ImportError:  # pragma: no cover - depends on how dd was built
+            from dd import autoref
+
+            return autoref, "autoref"
+    finally:
+        if hide and "networkx" in sys.modules and sys.modules["networkx"] is None:
+            del sys.modules["networkx"]
+
+
+_dd, BACKEND = _import_dd()
+#: Initial computed-table slots of a CUDD manager.
+_INITIAL_CACHE = 1 << 12
+#: What CUDD sizes its tables for (bytes); they grow past it. 1 GiB, dd's default, costs ~7 ms.
+_MEMORY_ESTIMATE = 1 << 26
 
 Function = Any  # dd's Function type differs per backend; both share the operations we use
 BDD = _dd.BDD
@@ -54,9 +77,11 @@ def gc_paused() -> Iterator[None]:
 
 def new_manager() -> Any:
     """A fresh manager with a fixed variable order."""
-    b = _dd.BDD()
-    if BACKEND == "cudd":
-        b.configure(reordering=False)
+    if BACKEND != "cudd":  # pragma: no cover
+        return _dd.BDD()
+    # CUDD's default 2^18-slot computed table takes ~13 ms to allocate; it grows on demand
+    b = _dd.BDD(memory_estimate=_MEMORY_ESTIMATE, initial_cache_size=_INITIAL_CACHE)
+    b.configure(reordering=False)
     return b
 
 
@@ -79,22 +104,35 @@ def restrict(u: Function, care: Function) -> Function:
 # ------------------------------------------------------------------ guard manager
 
 _GUARD: Any = None
+#: Atoms ranked before the guard manager was first needed, in rank order.
+_PENDING: list[str] = []
 
 
 def guard_manager() -> Any:
-    """The process-wide manager in which DFA guards are expressed (variables = atom texts)."""
+    """The process-wide manager in which DFA guards are expressed (variables = atom texts).
+
+    Created on first use: translating and running DFAs never need it, only guards do."""
     global _GUARD
     if _GUARD is None:
-        _GUARD = new_manager()
+        b = new_manager()
+        if _PENDING:
+            b.declare(*_PENDING)
+            _PENDING.clear()
+        _GUARD = b
     return _GUARD
 
 
-def guard_var(text: str) -> Function:
-    """The guard-manager variable of atom `text`, declared (at the bottom) on first use.
+def declare_atom(text: str) -> None:
+    """Give `text` the next guard-manager level (`letters.rank` calls this in rank order, so
+    the manager's variable order is the global atom order); deferred while there is none."""
+    if _GUARD is None:
+        _PENDING.append(text)
+    elif text not in _GUARD.vars:
+        _GUARD.declare(text)
 
-    Atoms are declared in the order `letters.rank` hands out, so the guard manager's variable
-    order is the global atom order.
-    """
+
+def guard_var(text: str) -> Function:
+    """The guard-manager variable of atom `text` (declared at the bottom if never ranked)."""
     b = guard_manager()
     if text not in b.vars:
         b.declare(text)

@@ -26,7 +26,7 @@ def rank(text: str) -> int:
     r = _RANK.get(text)
     if r is None:
         r = _RANK[text] = len(_RANK)
-        bdd_backend.guard_var(text)  # keep the guard manager's order = the global order
+        bdd_backend.declare_atom(text)  # the guard manager's order is the global order
     return r
 
 
