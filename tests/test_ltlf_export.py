@@ -42,6 +42,18 @@ def test_dot_is_readable_and_escaped() -> None:
     assert '\\"hi\\"' in export.to_dot(q)
 
 
+def test_guard_text_does_not_depend_on_what_was_translated_before() -> None:
+    """Atoms get their BDD levels in the order a process first sees them; the text must not."""
+    compile_dfa("F(exp_load_b & X exp_press_a)")  # ranks exp_load_b before exp_press_a
+    d = compile_dfa("G(exp_press_a -> exp_load_b)")
+    assert '[label="exp_press_a & !exp_load_b"]' in export.to_dot(d)
+    assert {t["guard"] for t in export.to_dict(d)["transitions"]} == {
+        "exp_press_a & !exp_load_b", "!exp_press_a | exp_load_b", "true"}
+    assert 'AP: 2 "exp_press_a" "exp_load_b"' in export.to_hoa(d)
+    assert export.guard_text(d.guard(d.initial, d.step(d.initial, {"exp_press_a"}))) == (
+        "!exp_load_b & exp_press_a")  # no order given: by text
+
+
 def test_hoa_header_and_body() -> None:
     d = compile_dfa("G(a -> X b)")
     hoa = export.to_hoa(d)

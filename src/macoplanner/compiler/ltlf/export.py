@@ -8,6 +8,7 @@ in LTLf syntax, so a label such as `press(OFF_BUTTON) & !load == OFF` re-parses 
 from __future__ import annotations
 
 import json
+from collections.abc import Callable, Sequence
 from typing import Any
 
 from macoplanner.compiler.ltlf import ast, bdd_backend
@@ -17,18 +18,24 @@ from macoplanner.compiler.ltlf.dfa import DFA
 Cube = tuple[tuple[str, bool], ...]
 
 
-def isop(u: Function) -> list[Cube]:
+def isop(u: Function, order: Sequence[str] = ()) -> list[Cube]:
     """An irredundant sum-of-products cover of `u` (a guard-manager BDD), cubes as
-    ((atom, polarity), ...) in variable order."""
+    ((atom, polarity), ...).
+
+    The recursion splits on atoms in `order` (then by text), not in the manager's variable
+    order: that order is the process's first-seen order of atoms, so it would make the text
+    depend on what else was translated before. The cover is a function of `u` and `order`."""
+    pos = {t: i for i, t in enumerate(order)}
     with bdd_backend.gc_paused():
         memo: dict[tuple[Function, Function], tuple[list[Cube], Function]] = {}
         try:
-            return _isop(bdd_backend.guard_manager(), u, u, memo)[0]
+            return _isop(bdd_backend.guard_manager(), u, u,
+                         lambda t: (pos.get(t, len(pos)), t), memo)[0]
         finally:
             memo.clear()
 
 
-def _isop(b: Any, lower: Function, upper: Function,
+def _isop(b: Any, lower: Function, upper: Function, key: Callable[[str], tuple[int, str]],
           memo: dict[tuple[Function, Function], tuple[list[Cube], Function]]
           ) -> tuple[list[Cube], Function]:
     """Minato–Morreale: a cover c with lower <= c <= upper, and the function it denotes."""
@@ -36,22 +43,20 @@ def _isop(b: Any, lower: Function, upper: Function,
         return [], b.false
     if upper == b.true:
         return [()], b.true
-    key = (lower, upper)
-    got = memo.get(key)
+    got = memo.get((lower, upper))
     if got is not None:
         return got
-    top = lower if lower.level <= upper.level else upper
-    var = top.var
+    var = min(b.support(lower) | b.support(upper), key=key)
     x = b.var(var)
     l0, l1 = b.let({var: False}, lower), b.let({var: True}, lower)
     u0, u1 = b.let({var: False}, upper), b.let({var: True}, upper)
-    c0, f0 = _isop(b, l0 & ~u1, u0, memo)
-    c1, f1 = _isop(b, l1 & ~u0, u1, memo)
+    c0, f0 = _isop(b, l0 & ~u1, u0, key, memo)
+    c1, f1 = _isop(b, l1 & ~u0, u1, key, memo)
     rest = (l0 & ~f0) | (l1 & ~f1)
-    cs, fs = _isop(b, rest, u0 & u1, memo)
+    cs, fs = _isop(b, rest, u0 & u1, key, memo)
     cover = ([((var, False), *c) for c in c0] + [((var, True), *c) for c in c1] + cs)
     result = (cover, (~x & f0) | (x & f1) | fs)
-    memo[key] = result
+    memo[(lower, upper)] = result
     return result
 
 
@@ -74,9 +79,19 @@ def cover_formula(cover: list[Cube]) -> ast.Formula:
     return out
 
 
-def guard_text(u: Function) -> str:
-    """A readable, re-parseable Boolean expression for a guard BDD."""
-    return ast.to_text(cover_formula(isop(u)))
+def guard_text(u: Function, order: Sequence[str] = ()) -> str:
+    """A readable, re-parseable Boolean expression for a guard BDD; atoms appear in `order`
+    (then by text), the same whatever the process translated before."""
+    return ast.to_text(cover_formula(isop(u, order)))
+
+
+def atom_order(dfa: DFA) -> list[str]:
+    """The DFA's atoms as its formula first mentions them (the rest by text): the order its
+    guards and HOA `AP:` line use."""
+    seen = [g.text for g in ast.subformulas(dfa.formula) if isinstance(g, ast.Atom)
+            ] if dfa.formula is not None else []
+    first = [t for t in dict.fromkeys(seen) if t in dfa.atoms]
+    return first + sorted(dfa.atoms.difference(first))
 
 
 def _transitions(dfa: DFA) -> list[tuple[int, int, Function]]:
@@ -110,8 +125,9 @@ def to_dot(dfa: DFA, name: str = "DFA") -> str:
             attrs += ["style=dashed", "color=grey50", "fontcolor=grey50"]
         if attrs:
             lines.append(f"  {s} [{', '.join(attrs)}];")
+    order = atom_order(dfa)
     for s, t, g in _transitions(dfa):
-        lines.append(f"  {s} -> {t} [label={_dot_quote(guard_text(g))}];")
+        lines.append(f"  {s} -> {t} [label={_dot_quote(guard_text(g, order))}];")
     lines.append("}")
     return "\n".join(lines) + "\n"
 
@@ -122,6 +138,7 @@ def to_dot(dfa: DFA, name: str = "DFA") -> str:
 def to_dict(dfa: DFA) -> dict[str, Any]:
     """Plain data: states are 0..num_states-1; `dead` lists states that cannot reach
     acceptance; each transition carries its guard as text."""
+    order = atom_order(dfa)
     return {
         "formula": ast.to_text(dfa.formula) if dfa.formula is not None else None,
         "atoms": sorted(dfa.atoms),
@@ -129,7 +146,7 @@ def to_dict(dfa: DFA) -> dict[str, Any]:
         "initial": dfa.initial,
         "accepting": sorted(dfa.accepting),
         "dead": [s for s in range(dfa.num_states) if dfa.is_dead(s)],
-        "transitions": [{"from": s, "to": t, "guard": guard_text(g)}
+        "transitions": [{"from": s, "to": t, "guard": guard_text(g, order)}
                         for s, t, g in _transitions(dfa)],
     }
 
@@ -150,11 +167,11 @@ def to_hoa(dfa: DFA, name: str | None = None) -> str:
 
     `Acceptance: 1 Inf(0)` with state-based marks: a finite word is accepted iff the run ends
     in a state marked `{0}` (Spot's `autfilt --to-finite` / LTLf outputs read the same way).
-    `AP:` lists the atom texts in the global atom order; edge labels use their indices.
+    `AP:` lists the atom texts in `atom_order`; edge labels use their indices.
     Traces are non-empty, so the mark on the initial state does not speak about the empty
     word (minimization may merge the initial state with an accepting one).
     """
-    aps = sorted(dfa.atoms, key=_ap_order)
+    aps = atom_order(dfa)
     index = {a: i for i, a in enumerate(aps)}
     title = name if name is not None else (
         ast.to_text(dfa.formula) if dfa.formula is not None else "DFA")
@@ -167,15 +184,9 @@ def to_hoa(dfa: DFA, name: str | None = None) -> str:
     for s in range(dfa.num_states):
         out.append(f"State: {s}" + (" {0}" if s in dfa.accepting else ""))
         for t, g in sorted(dfa.guards(s).items()):
-            out.append(f"[{_hoa_label(isop(g), index)}] {t}")
+            out.append(f"[{_hoa_label(isop(g, aps), index)}] {t}")
     out.append("--END--")
     return "\n".join(out) + "\n"
-
-
-def _ap_order(text: str) -> int:
-    from macoplanner.compiler.ltlf.letters import rank
-
-    return rank(text)
 
 
 def _hoa_label(cover: list[Cube], index: dict[str, int]) -> str:
