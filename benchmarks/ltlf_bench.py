@@ -19,8 +19,18 @@ to compile the rules one by one, which is what the checker does.
 
 `bench_rule_sets(formula_lists)` benchmarks arbitrary rule sets the same way.
 
+The until chains `u0 U (u1 U (... U un))` have n + 2 minimal states; they are the case where
+a translation that treats closure values as independent blows up (2^n residuals). MONA is run
+on them up to n = 16 only: its time on ltlf2dfa's encoding doubles with each U (n = 12: ~1 s,
+n = 16: ~19 s, n = 32: over 120 s).
+
+Then the start-up cost: a fresh interpreter translating the one-atom formula `a` (the engine's
+import, the first translation, the whole process) against MONA's whole process on `a`.
+
 Targets (issue 4): our DFAs are never larger than MONA's; the invariant conjunctions up to
 n = 8 translate within 3x of MONA's time; 4 conjoined invariants translate in < 0.1 s.
+Until chains: n + 2 states up to n = 64 (as many as MONA's where it runs), within MONA's time,
+n = 64 in < 0.1 s; the first translation in a fresh process within MONA's whole process.
 `--check` exits 1 when a target is missed.
 """
 
@@ -28,9 +38,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import random
 import signal
 import statistics
+import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -39,7 +51,7 @@ from typing import Any
 
 from macoplanner.compiler.ltlf import dfa as dfa_mod
 from macoplanner.compiler.ltlf import mona
-from macoplanner.compiler.ltlf.ast import And, Formula, has_past
+from macoplanner.compiler.ltlf.ast import And, Atom, Formula, has_past
 from macoplanner.compiler.ltlf.dfa import compile_dfa
 from macoplanner.compiler.ltlf.parser import parse_formula
 from macoplanner.compiler.ltlf.product import ProductRunner
@@ -71,6 +83,17 @@ def nxt(n: int) -> str:
     return "X " * n + "a"
 
 
+def until(n: int) -> str:
+    """`u0 U (u1 U (... U un))`: n untils (atoms of its own, so that the global atom order
+    the other families set up is not disturbed)."""
+    text = f"u{n}"
+    for i in range(n - 1, -1, -1):
+        text = f"u{i} U ({text})"
+    return text
+
+
+UNTIL = "until chain u0 U (u1 U ...)"
+
 FAMILIES: dict[str, tuple[Callable[[int], str], list[int], list[int]]] = {
     # name: (generator, n values, n values with --quick)
     "invariants G(p->Xq)": (inv, [1, 2, 4, 6, 8], [1, 2, 4]),
@@ -78,7 +101,10 @@ FAMILIES: dict[str, tuple[Callable[[int], str], list[int], list[int]]] = {
     "ordered F(a1 & X F(a2 ...))": (seq, [2, 4, 8, 12, 16], [2, 4, 8]),
     "precedence !b U a (n conj.)": (prec, [1, 2, 4, 8], [1, 2, 4]),
     "nested next X^n a": (nxt, [1, 2, 4, 8, 16, 32], [1, 4, 16]),
+    UNTIL: (until, [4, 8, 16, 32, 64], [4, 8, 64]),
 }
+#: Largest n MONA is asked about, per family (see the module docstring).
+MONA_MAX_N: dict[str, int] = {UNTIL: 16}
 
 
 def time_ours(f: Formula, repeat: int = 3) -> tuple[float, int]:
@@ -133,10 +159,12 @@ def time_flloat(text_ltlf2dfa: str, budget_s: int) -> tuple[float, int] | None:
 
 
 def bench_formula(name: str, n: int | str, f: Formula, *, use_flloat: bool,
-                  flloat_budget: int) -> dict[str, Any]:
+                  flloat_budget: int, use_mona: bool = True) -> dict[str, Any]:
     ours_s, ours_n = time_ours(f)
     row: dict[str, Any] = {"family": name, "n": n, "ours_s": ours_s, "ours_states": ours_n}
-    if mona.available():
+    if not use_mona:
+        row.update(mona_error="not run (exponential on this family)")
+    elif mona.available():
         try:
             m_s, m_n, m_raw = time_mona(f)
             row.update(mona_s=m_s, mona_states=m_n, mona_raw_states=m_raw,
@@ -178,7 +206,8 @@ def bench_families(quick: bool, use_flloat: bool, flloat_budget: int) -> list[di
         flloat_ok = use_flloat
         for n in (qns if quick else ns):
             row = bench_formula(name, n, parse_formula(gen(n)), use_flloat=flloat_ok,
-                                flloat_budget=flloat_budget)
+                                flloat_budget=flloat_budget,
+                                use_mona=n <= MONA_MAX_N.get(name, n))
             if flloat_ok and row.get("flloat_s") is None:
                 flloat_ok = False  # larger n would only time out again
             rows.append(row)
@@ -235,6 +264,53 @@ def bench_devices(specs: Path, *, use_flloat: bool = False,
     for r in rows:
         r["family"] = r["family"].rsplit(" ", 1)[0]  # one set per name: drop its index
     return rows
+
+
+_STARTUP = """
+import json, time
+t0 = time.perf_counter()
+from macoplanner.compiler.ltlf.ast import Atom
+from macoplanner.compiler.ltlf.dfa import compile_dfa
+t1 = time.perf_counter()
+compile_dfa(Atom("a"))
+t2 = time.perf_counter()
+print(json.dumps({"import_s": t1 - t0, "first_s": t2 - t1}))
+"""
+
+
+def bench_startup(repeat: int = 5) -> dict[str, Any]:
+    """Medians over fresh interpreters translating `a`: `import_s` (the engine's import),
+    `first_s` (the first translation), `process_s` (the whole process, interpreter start-up
+    included); against `mona_s`, MONA's whole process on `a`, as `first_ratio` and
+    `process_ratio`."""
+    import macoplanner
+
+    src = str(Path(macoplanner.__file__).resolve().parent.parent)
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        p for p in (src, os.environ.get("PYTHONPATH")) if p))
+    runs = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        out = subprocess.run([sys.executable, "-c", _STARTUP], capture_output=True, text=True,
+                             check=True, env=env).stdout
+        runs.append({**json.loads(out), "process_s": time.perf_counter() - t})
+    row: dict[str, Any] = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+    if mona.available():
+        m_s = time_mona(Atom("a"), repeat=repeat)[0]
+        row.update(mona_s=m_s, first_ratio=row["first_s"] / m_s,
+                   process_ratio=row["process_s"] / m_s)
+    return row
+
+
+def print_startup(row: dict[str, Any], out: Any = sys.stdout) -> None:
+    print("start-up, the one-atom formula `a` in a fresh interpreter (medians):", file=out)
+    print(f"  import of the engine:          {row['import_s']:.4f} s", file=out)
+    for key, label in (("first", "first translation:           "),
+                       ("process", "whole process (interpreter):")):
+        line = f"  {label}   {row[key + '_s']:.4f} s"
+        if "mona_s" in row:
+            line += f"   MONA's whole process {row['mona_s']:.4f} s, ratio {row[key + '_ratio']:.2f}"
+        print(line, file=out)
 
 
 def bench_throughput(n_traces: int = 2000, length: int = 50, seed: int = 7) -> dict[str, float]:
@@ -294,8 +370,9 @@ def bench_parsing(n: int = 2000) -> float:
     return n / (time.perf_counter() - t)
 
 
-def targets(rows: Sequence[dict[str, Any]]) -> list[tuple[str, str, str]]:
-    """(target, "met" | "MISSED" | "not measured", evidence) for the issue's three targets."""
+def targets(rows: Sequence[dict[str, Any]], startup: dict[str, Any] | None = None
+            ) -> list[tuple[str, str, str]]:
+    """(target, "met" | "MISSED" | "not measured", evidence) for each target."""
     def status(measured: bool, ok: bool) -> str:
         return "not measured" if not measured else "met" if ok else "MISSED"
 
@@ -313,7 +390,39 @@ def targets(rows: Sequence[dict[str, Any]]) -> list[tuple[str, str, str]]:
          f"worst ratio {worst:.2f}, n up to {top}"),
         ("4 conjoined invariants in < 0.1 s", status(bool(four), bool(four) and four[0] < 0.1),
          f"{four[0]:.4f} s" if four else "n = 4 not run"),
+        *_until_targets(rows, status), _startup_target(startup, status),
     ]
+
+
+def _until_targets(rows: Sequence[dict[str, Any]], status: Callable[[bool, bool], str]
+                   ) -> list[tuple[str, str, str]]:
+    chains = [r for r in rows if r["family"] == UNTIL]
+    top = max((r["n"] for r in chains), default=0)
+    wrong = [f"n={r['n']}: {r['ours_states']}" + (f" vs MONA {r['mona_states']}"
+                                                  if "mona_states" in r else "")
+             for r in chains if r["ours_states"] != r["n"] + 2
+             or r.get("mona_states", r["ours_states"]) != r["ours_states"]]
+    timed = [r for r in chains if "ratio" in r]
+    worst = max((r["ratio"] for r in timed), default=float("inf"))
+    big = [r["ours_s"] for r in chains if r["n"] == 64]
+    return [
+        ("until chains: n + 2 states up to n = 64, as many as MONA's",
+         status(top >= 64, not wrong), f"n up to {top}" + (f"; wrong: {', '.join(wrong)}"
+                                                          if wrong else "")),
+        ("until chains within MONA's time (where MONA runs)", status(bool(timed), worst <= 1.0),
+         f"worst ratio {worst:.3f}, MONA up to n = {max((r['n'] for r in timed), default=0)}"),
+        ("until chain n = 64 in < 0.1 s", status(bool(big), bool(big) and big[0] < 0.1),
+         f"{big[0]:.4f} s" if big else "n = 64 not run"),
+    ]
+
+
+def _startup_target(startup: dict[str, Any] | None, status: Callable[[bool, bool], str]
+                    ) -> tuple[str, str, str]:
+    measured = startup is not None and "first_ratio" in startup
+    return ("first translation in a fresh process within MONA's whole process",
+            status(measured, measured and startup["first_ratio"] <= 1.0),  # type: ignore[index]
+            f"{startup['first_s']:.4f} s vs {startup['mona_s']:.4f} s"  # type: ignore[index]
+            if measured else "not run")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -353,12 +462,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     thr["parse_formulas_per_s"] = bench_parsing()
     print(f"parsing rule-sized formulas:      {thr['parse_formulas_per_s']:>12,.0f} formulas/s")
     print()
-    met = targets([*rows, *devices])
+    startup = bench_startup(repeat=3 if args.quick else 5)
+    print_startup(startup)
+    print()
+    met = targets([*rows, *devices], startup)
     for name, state, evidence in met:
         print(f"target {name}: {state} ({evidence})")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump({"families": rows, "devices": devices, "throughput": thr,
+                       "startup": startup,
                        "targets": [{"target": n, "status": st, "evidence": e}
                                    for n, st, e in met]},
                       fh, indent=2)
