@@ -60,3 +60,9 @@ def test_a_missing_module_is_unavailable_not_a_crash(ctx: ProposerContext,
                         registry.Entry("macoplanner.planner_bridge.no_such_module:make", "x"))
     with pytest.raises(ProposerUnavailable, match="not available"):
         make("ghost", ctx)
+
+
+def test_the_plan_verb_offers_exactly_the_registered_proposers() -> None:
+    from macoplanner.cli import plan
+
+    assert registry.names() == plan.PROPOSERS

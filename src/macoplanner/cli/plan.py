@@ -19,7 +19,9 @@ from typing import Any
 
 from macoplanner.cli.common import ExitCode, UsageError, add_format
 
-PROPOSERS = ("procedure", "fast-downward", "openai", "scripted")
+# The registry's names (planner_bridge.registry.REGISTRY), listed here so that `plan --help`
+# imports nothing; tests/test_planner_registry.py keeps the two equal.
+PROPOSERS = ("auto", "procedure", "fast-downward", "openai", "scripted")
 CONFIG_NAMES = ("full", "raw-manual", "prompt-safety", "self-refine", "failure-feedback")
 RETRIEVALS = ("dense", "decomp", "typed", "gated", "raw")
 
@@ -218,39 +220,15 @@ def _chat(args: argparse.Namespace) -> Any:
 
 def _proposer(args: argparse.Namespace, session: Any, goal: Any, matched: str | None,
               chat: Any, rules: list[str], script: Any) -> tuple[Any, str]:
-    from macoplanner.planner_bridge.procedure import ProcedureProposer
+    from macoplanner.planner_bridge import registry
 
-    preferred = [matched] if matched else []
-    if args.proposer == "openai":
-        from macoplanner.planner_bridge.openai_proposer import OpenAIProposer
-
-        return OpenAIProposer(session, chat, rules=rules), "openai"
-    if args.proposer == "scripted":
-        from macoplanner.planner_bridge.scripted import ScriptedProposer
-
-        return ScriptedProposer(session, script), "scripted"
-    if args.proposer == "procedure":
-        return ProcedureProposer(session, preferred, goal), "procedure"
-    fd = _fast_downward(list(args.specs))
-    if args.proposer == "fast-downward":
-        return fd, "fast-downward"
-    from macoplanner.planner_bridge.chain import Fallback
-    from macoplanner.planner_bridge.procedure import PrerequisiteProposer
-
-    # The manual's procedures first; then the matching procedure behind a planned prefix
-    # that reaches its precondition; then Fast Downward straight to the goal.
-    first = Fallback(ProcedureProposer(session, preferred, goal),
-                     PrerequisiteProposer(session, matched, fd, goal))
-    return Fallback(first, fd), "procedure, then fast-downward"
-
-
-def _fast_downward(specs: list[str]) -> Any:
+    name = args.proposer or "auto"
+    ctx = registry.ProposerContext(session=session, specs=list(args.specs), goal=goal,
+                                   matched=matched, chat=chat, rules=rules, script=script)
     try:
-        from macoplanner.planner_bridge.fast_downward import FastDownwardProposer
-    except ImportError as e:
-        raise UsageError(f"the fast-downward proposer is not available ({e}); pip install "
-                         "'macoplanner[pddl]'") from None
-    return FastDownwardProposer(specs)
+        return registry.make(name, ctx), registry.label(name)
+    except registry.ProposerUnavailable as e:
+        raise UsageError(str(e)) from None
 
 
 def _task(session: Any, instruction: str, goal: Any) -> Any:

@@ -47,28 +47,33 @@ class Entry:
 
     factory: str
     help: str
-    needs: tuple[str, ...] = field(default=())  # what the context must carry, in words
+    needs: tuple[str, ...] = field(default=())  # context fields that must not be None
+    extra: str | None = None  # the optional dependency group it needs
+    label: str | None = None  # how reports name it, when not by its registered name
 
-    def build(self, ctx: ProposerContext) -> Proposer:
+    def build(self, name: str, ctx: ProposerContext) -> Proposer:
         module, _, function = self.factory.partition(":")
         try:
             make: Callable[[ProposerContext], Proposer] = getattr(
                 importlib.import_module(module), function)
         except ImportError as e:
-            raise ProposerUnavailable(f"not available in this installation ({e})") from None
+            hint = f"; pip install 'macoplanner[{self.extra}]'" if self.extra else ""
+            raise ProposerUnavailable(f"the {name} proposer is not available in this "
+                                      f"installation ({e}){hint}") from None
         return make(ctx)
 
 
 REGISTRY: dict[str, Entry] = {
     "auto": Entry("macoplanner.planner_bridge.chain:default_chain",
                   "the manual's procedure; then the procedure behind a planned prefix that "
-                  "reaches its precondition; then Fast Downward to the goal"),
+                  "reaches its precondition; then Fast Downward to the goal", extra="pddl",
+                  label="procedure, then fast-downward"),
     "procedure": Entry("macoplanner.planner_bridge.procedure:from_context",
                        "the manual's procedure that fits the state"),
     "fast-downward": Entry("macoplanner.planner_bridge.fast_downward:from_context",
-                           "Fast Downward on the exported PDDL (extra: pddl)"),
+                           "Fast Downward on the exported PDDL", extra="pddl"),
     "openai": Entry("macoplanner.planner_bridge.openai_proposer:from_context",
-                    "an OpenAI-compatible LLM endpoint (extra: llm)", ("chat",)),
+                    "an OpenAI-compatible LLM endpoint", ("chat",), extra="llm"),
     "scripted": Entry("macoplanner.planner_bridge.scripted:from_context",
                       "answers read from files, in turn", ("script",)),
 }
@@ -84,4 +89,9 @@ def make(name: str, ctx: ProposerContext) -> Proposer:
     missing = [n for n in entry.needs if getattr(ctx, n) is None]
     if missing:
         raise ProposerUnavailable(f"the {name} proposer needs {', '.join(missing)}")
-    return entry.build(ctx)
+    return entry.build(name, ctx)
+
+
+def label(name: str) -> str:
+    """How reports name the proposer registered as `name`."""
+    return REGISTRY[name].label or name
