@@ -39,11 +39,11 @@ from typing import Any
 
 from macoplanner.compiler.ltlf import dfa as dfa_mod
 from macoplanner.compiler.ltlf import mona
-from macoplanner.compiler.ltlf.ast import And, Formula, has_past
 from macoplanner.compiler.ltlf.dfa import compile_dfa
-from macoplanner.compiler.ltlf.parser import parse_formula
 from macoplanner.compiler.ltlf.product import ProductRunner
 from macoplanner.compiler.ltlf.reference import holds
+from macoplanner.grammar.ltlf import parse_formula
+from macoplanner.ir_schema.ltlf import And, Formula, has_past
 
 SPECS = Path(__file__).resolve().parent.parent / "specs"
 

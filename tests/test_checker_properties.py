@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 from checker_support import compiled, ir
 from macoplanner.checker.temporal import positions
 from macoplanner.checker.verify import check
-from macoplanner.compiler.ltlf import compile_dfa, holds, parse_formula
+from macoplanner.compiler.ltlf import compile_dfa, holds
 from macoplanner.compiler.semantics import conditions as C
 from macoplanner.compiler.semantics.compiled import CompileError, compile_device
 from macoplanner.compiler.semantics.linked import LinkedDevice
@@ -28,6 +28,7 @@ from macoplanner.compiler.semantics.patterns import Action
 from macoplanner.compiler.semantics.plans import InputError, normalize_one
 from macoplanner.compiler.semantics.rollout import SpecModelError
 from macoplanner.compiler.semantics.values import UNKNOWN
+from macoplanner.grammar.ltlf import parse_formula
 from strategies import conditions, devices, plans
 
 DEVICES = ("generator", "engine", "motor_drive")

@@ -14,8 +14,19 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from macoplanner.compiler.ltlf import ast
-from macoplanner.compiler.ltlf.ast import (
+from macoplanner.compiler.ltlf.dfa import (
+    DFA,
+    compile_dfa,
+    distinguishing_trace,
+    equivalent,
+    includes,
+    inclusion_counterexample,
+)
+from macoplanner.compiler.ltlf.product import ProductRunner, product
+from macoplanner.compiler.ltlf.reference import holds
+from macoplanner.grammar.ltlf import parse_formula
+from macoplanner.ir_schema import ltlf as ast
+from macoplanner.ir_schema.ltlf import (
     Always,
     And,
     Atom,
@@ -37,17 +48,6 @@ from macoplanner.compiler.ltlf.ast import (
     WeakUntil,
     Yesterday,
 )
-from macoplanner.compiler.ltlf.dfa import (
-    DFA,
-    compile_dfa,
-    distinguishing_trace,
-    equivalent,
-    includes,
-    inclusion_counterexample,
-)
-from macoplanner.compiler.ltlf.parser import parse_formula
-from macoplanner.compiler.ltlf.product import ProductRunner, product
-from macoplanner.compiler.ltlf.reference import holds
 from test_ltlf_strategies import ATOMS, formulas, traces
 
 LAST = WeakNext(Bottom())  # holds exactly at the last position

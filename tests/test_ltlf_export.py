@@ -9,10 +9,10 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from macoplanner.compiler.ltlf import export
-from macoplanner.compiler.ltlf.ast import Formula
 from macoplanner.compiler.ltlf.dfa import compile_dfa
-from macoplanner.compiler.ltlf.parser import parse_formula
 from macoplanner.compiler.ltlf.reference import holds
+from macoplanner.grammar.ltlf import parse_formula
+from macoplanner.ir_schema.ltlf import Formula
 from test_ltlf_strategies import formulas, letters
 
 
@@ -36,7 +36,7 @@ def test_dot_is_readable_and_escaped() -> None:
     assert '[label="press(OFF_BUTTON) & !load == OFF"]' in dot
     assert "__start -> 0;" in dot
     assert "doublecircle" in dot
-    from macoplanner.compiler.ltlf.ast import Atom
+    from macoplanner.ir_schema.ltlf import Atom
 
     q = compile_dfa(Atom('say("hi")\\n'))
     assert '\\"hi\\"' in export.to_dot(q)
@@ -69,7 +69,7 @@ def test_isop_covers_exactly(text: str) -> None:
         rank(a)
 
     def to_bdd(g):
-        from macoplanner.compiler.ltlf import ast
+        from macoplanner.ir_schema import ltlf as ast
 
         match g:
             case ast.Top():

@@ -9,10 +9,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from macoplanner.compiler.ltlf import mona
-from macoplanner.compiler.ltlf.ast import Formula
 from macoplanner.compiler.ltlf.dfa import compile_dfa
-from macoplanner.compiler.ltlf.parser import parse_formula
 from macoplanner.compiler.ltlf.reference import holds
+from macoplanner.grammar.ltlf import parse_formula
+from macoplanner.ir_schema.ltlf import Formula
 from test_ltlf_strategies import formulas, traces
 
 pytest.importorskip("ltlf2dfa", reason="ltlf2dfa (extra `ltl-ref`) is not installed")

@@ -8,8 +8,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from macoplanner.compiler.ltlf import ast
-from macoplanner.compiler.ltlf.ast import (
+from macoplanner.grammar.ltlf import LtlfSyntaxError, parse_formula
+from macoplanner.ir_schema import ltlf as ast
+from macoplanner.ir_schema.ltlf import (
     Always,
     And,
     Atom,
@@ -33,7 +34,6 @@ from macoplanner.compiler.ltlf.ast import (
     atoms,
     to_text,
 )
-from macoplanner.compiler.ltlf.parser import LtlfSyntaxError, parse_formula
 from test_ltlf_strategies import formulas, rich_leaves
 
 a, b, c = Atom("a"), Atom("b"), Atom("c")
@@ -188,7 +188,7 @@ def test_too_deep_is_a_syntax_error() -> None:
 
 def test_grammar_is_loaded_once() -> None:
     """The LALR tables are built on first use and shared (parse speed: benchmarks/ltlf_bench.py)."""
-    from macoplanner.compiler.ltlf.parser import _lark
+    from macoplanner.grammar.ltlf import _lark
 
     parse_formula("a")
     built = _lark()
@@ -234,7 +234,6 @@ def test_subformulas_post_order() -> None:
 
 def test_spec_atom_shapes_parse() -> None:
     """Atoms the spec language writes: kind wildcards, percent units, quantities in calls."""
-    from macoplanner.compiler.ltlf import LtlfSyntaxError, atoms, parse_formula
 
     f = parse_formula("G((press(any button) | rotate(K, 30 Hz)) -> x < 5 %)")
     assert atoms(f) == {"press(any button)", "rotate(K, 30 Hz)", "x < 5 %"}

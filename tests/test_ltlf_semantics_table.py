@@ -9,10 +9,10 @@ import re
 import pytest
 
 import macoplanner.compiler.ltlf as ltlf
-from macoplanner.compiler.ltlf.ast import And, Bottom, Eventually, Formula, WeakNext
 from macoplanner.compiler.ltlf.dfa import compile_dfa, equivalent
-from macoplanner.compiler.ltlf.parser import parse_formula
 from macoplanner.compiler.ltlf.reference import holds
+from macoplanner.grammar.ltlf import parse_formula
+from macoplanner.ir_schema.ltlf import And, Bottom, Eventually, Formula, WeakNext
 
 LAST = WeakNext(Bottom())
 LETTERS = [frozenset(s) for r in range(3) for s in itertools.combinations(("a", "b"), r)]

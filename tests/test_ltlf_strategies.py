@@ -12,8 +12,8 @@ import pytest
 from hypothesis import find, given, settings
 from hypothesis import strategies as st
 
-from macoplanner.compiler.ltlf import ast
-from macoplanner.compiler.ltlf.ast import Formula
+from macoplanner.ir_schema import ltlf as ast
+from macoplanner.ir_schema.ltlf import Formula
 
 ATOMS = ("a", "b", "c", "d")
 

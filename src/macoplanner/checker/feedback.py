@@ -183,11 +183,12 @@ def _generic(k: int) -> str:
 
 def _required_condition(formula: str) -> str | None:
     """q of a rule `G(p -> q)` whose q is a plain state condition, else None."""
-    from macoplanner.compiler import ltlf
+    from macoplanner.grammar.ltlf import LtlfSyntaxError, parse_formula
+    from macoplanner.ir_schema import ltlf
 
     try:
-        f = ltlf.parse_formula(formula)
-    except ltlf.LtlfSyntaxError:
+        f = parse_formula(formula)
+    except LtlfSyntaxError:
         return None
     if not (isinstance(f, ltlf.Always) and isinstance(f.a, ltlf.Implies)):
         return None

@@ -388,7 +388,8 @@ def _constants(device: M.Device, vars: dict[str, Any]) -> dict[str, set[float]]:
     from macoplanner.grammar.parser import parse_condition
 
     for r in device.rules:  # raw formulas keep their atoms as text
-        from macoplanner.compiler.ltlf import ast, parse_formula
+        from macoplanner.grammar.ltlf import parse_formula
+        from macoplanner.ir_schema import ltlf as ast
 
         for f in ast.subformulas(parse_formula(r.formula)):
             if isinstance(f, ast.Atom):

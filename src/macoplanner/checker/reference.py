@@ -83,7 +83,7 @@ class ReferenceVerifier:
     """One device; `run(plan)` verifies a plan document (a dict or `ir_schema.plan.Plan`)."""
 
     def __init__(self, device: M.Device) -> None:
-        from macoplanner.compiler.ltlf import parse_formula
+        from macoplanner.grammar.ltlf import parse_formula
         from macoplanner.grammar.parser import parse_condition
 
         self.device = device

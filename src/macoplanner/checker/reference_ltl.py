@@ -31,8 +31,8 @@ from collections import deque
 from collections.abc import Collection, Sequence
 from typing import Any
 
-from macoplanner.compiler.ltlf import ast
 from macoplanner.compiler.ltlf.reference import holds
+from macoplanner.ir_schema import ltlf as ast
 
 Nnf = tuple[Any, ...]
 Clause = frozenset[tuple[str, Nnf]]

@@ -90,7 +90,7 @@ def run(args: argparse.Namespace, out: TextIO | None = None, err: TextIO | None 
 
 
 def _formula(text: str, origin: str = "<formula>") -> Any:
-    from macoplanner.compiler.ltlf.parser import LtlfSyntaxError, parse_formula
+    from macoplanner.grammar.ltlf import LtlfSyntaxError, parse_formula
 
     try:
         return parse_formula(text)

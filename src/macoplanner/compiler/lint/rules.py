@@ -33,7 +33,7 @@ def check_rules(lint: Lint, types: Types) -> None:
 
 def _ltlf() -> tuple[Any, type[Exception]] | None:
     try:
-        from macoplanner.compiler.ltlf import LtlfSyntaxError, parse_formula
+        from macoplanner.grammar.ltlf import LtlfSyntaxError, parse_formula
     except ImportError:
         return None
     return parse_formula, LtlfSyntaxError

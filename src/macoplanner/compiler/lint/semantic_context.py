@@ -13,12 +13,13 @@ from typing import Any, Protocol
 
 from macoplanner.compiler.lint.context import Lint
 from macoplanner.compiler.lint.source import Where
-from macoplanner.compiler.ltlf import DFA, ast
+from macoplanner.compiler.ltlf import DFA
 from macoplanner.compiler.semantics.abstraction import Abstract
 from macoplanner.compiler.semantics.compiled import CompiledDevice
 from macoplanner.compiler.semantics.findings import Finding
 from macoplanner.compiler.semantics.linked import LinkedDevice
 from macoplanner.compiler.semantics.patterns import Action
+from macoplanner.ir_schema import ltlf as ast
 from macoplanner.ir_schema import model as M
 
 
@@ -45,7 +46,8 @@ class DeviceContext:
     dfas: dict[str, DFA] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        from macoplanner.compiler.ltlf import LtlfSyntaxError, compile_dfa, parse_formula
+        from macoplanner.compiler.ltlf import compile_dfa
+        from macoplanner.grammar.ltlf import LtlfSyntaxError, parse_formula
 
         self.linked = LinkedDevice(self.cd)
         compiled = {r.name for r in self.cd.rules}

@@ -29,8 +29,9 @@ from macoplanner.compiler.lint.semantic_automata import (
     witness,
 )
 from macoplanner.compiler.lint.semantic_context import DeviceContext
-from macoplanner.compiler.ltlf import DFA, ast, bdd_backend
+from macoplanner.compiler.ltlf import DFA, bdd_backend
 from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import ltlf as ast
 from macoplanner.ir_schema import model as M
 
 

@@ -1,4 +1,4 @@
-"""The project's LTLf engine: parse, evaluate, translate to minimal DFAs, query, export.
+"""The project's LTLf engine: evaluate, translate to minimal DFAs, query, export.
 
 Finite-trace semantics (De Giacomo & Vardi 2013) on non-empty traces; a trace is a sequence of
 sets of the atom texts true at each position. Operators and how they behave at the ends of a
@@ -25,32 +25,6 @@ A DFA reads a trace from position 0; `earliest_violation` is the first index aft
 continuation is accepted (or the last index for an eventuality still unmet at the end).
 """
 
-from macoplanner.compiler.ltlf.ast import (
-    Always,
-    And,
-    Atom,
-    Bottom,
-    Eventually,
-    Formula,
-    Historically,
-    Iff,
-    Implies,
-    Next,
-    Not,
-    Once,
-    Or,
-    Release,
-    Since,
-    Span,
-    Top,
-    Until,
-    WeakNext,
-    WeakUntil,
-    Yesterday,
-    atoms,
-    subformulas,
-    to_text,
-)
 from macoplanner.compiler.ltlf.dfa import (
     DFA,
     compile_dfa,
@@ -60,15 +34,11 @@ from macoplanner.compiler.ltlf.dfa import (
     inclusion_counterexample,
 )
 from macoplanner.compiler.ltlf.export import to_dict, to_dot, to_hoa, to_json
-from macoplanner.compiler.ltlf.parser import LtlfSyntaxError, parse_formula
 from macoplanner.compiler.ltlf.product import LazyProduct, ProductRunner, product
 from macoplanner.compiler.ltlf.reference import holds
 
 __all__ = [
-    "DFA", "Always", "And", "Atom", "Bottom", "Eventually", "Formula", "Historically", "Iff",
-    "Implies", "LazyProduct", "LtlfSyntaxError", "Next", "Not", "Once", "Or", "ProductRunner",
-    "Release", "Since", "Span", "Top", "Until", "WeakNext", "WeakUntil", "Yesterday", "atoms",
-    "compile_dfa", "distinguishing_trace", "equivalent", "holds", "includes",
-    "inclusion_counterexample", "parse_formula", "product", "subformulas", "to_dict", "to_dot",
-    "to_hoa", "to_json", "to_text",
+    "DFA", "LazyProduct", "ProductRunner", "compile_dfa", "distinguishing_trace", "equivalent",
+    "holds", "includes", "inclusion_counterexample", "product", "to_dict", "to_dot", "to_hoa",
+    "to_json",
 ]

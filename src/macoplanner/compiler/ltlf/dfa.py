@@ -17,11 +17,11 @@ from collections import deque
 from collections.abc import Callable, Collection, Iterable, Sequence
 
 from macoplanner.compiler.ltlf import bdd_backend, letters
-from macoplanner.compiler.ltlf.ast import Formula
 from macoplanner.compiler.ltlf.bdd_backend import Function
 from macoplanner.compiler.ltlf.letters import DDTable
 from macoplanner.compiler.ltlf.minimize import Automaton, minimize
 from macoplanner.compiler.ltlf.translate import translate
+from macoplanner.ir_schema.ltlf import Formula
 
 Letter = frozenset[str]
 Trace = Sequence[Collection[str]]
@@ -263,7 +263,7 @@ def _compile(f: Formula) -> DFA:
 def compile_dfa(f: Formula | str) -> DFA:
     """The minimal DFA of `f` (a formula or its text). Cached by formula (spans ignored)."""
     if isinstance(f, str):
-        from macoplanner.compiler.ltlf.parser import parse_formula
+        from macoplanner.grammar.ltlf import parse_formula
 
         f = parse_formula(f)
     return _compile(f)

@@ -10,9 +10,10 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from macoplanner.compiler.ltlf import ast, bdd_backend
+from macoplanner.compiler.ltlf import bdd_backend
 from macoplanner.compiler.ltlf.bdd_backend import Function
 from macoplanner.compiler.ltlf.dfa import DFA
+from macoplanner.ir_schema import ltlf as ast
 
 Cube = tuple[tuple[str, bool], ...]
 

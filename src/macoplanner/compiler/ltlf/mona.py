@@ -26,8 +26,8 @@ from collections.abc import Collection, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from macoplanner.compiler.ltlf import ast
-from macoplanner.compiler.ltlf.ast import Formula
+from macoplanner.ir_schema import ltlf as ast
+from macoplanner.ir_schema.ltlf import Formula
 
 
 def available() -> bool:

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from collections.abc import Collection, Sequence
 
-from macoplanner.compiler.ltlf import ast
-from macoplanner.compiler.ltlf.ast import Formula
+from macoplanner.ir_schema import ltlf as ast
+from macoplanner.ir_schema.ltlf import Formula
 
 Trace = Sequence[Collection[str]]
 

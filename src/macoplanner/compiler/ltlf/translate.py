@@ -24,9 +24,10 @@ from __future__ import annotations
 import threading
 from dataclasses import dataclass
 
-from macoplanner.compiler.ltlf import ast, bdd_backend, letters
-from macoplanner.compiler.ltlf.ast import Formula
+from macoplanner.compiler.ltlf import bdd_backend, letters
 from macoplanner.compiler.ltlf.bdd_backend import Function
+from macoplanner.ir_schema import ltlf as ast
+from macoplanner.ir_schema.ltlf import Formula
 
 _CLOSURE_SELF = (ast.Eventually, ast.Always, ast.Until, ast.Release, ast.WeakUntil)
 _NEXTS = (ast.Next, ast.WeakNext)

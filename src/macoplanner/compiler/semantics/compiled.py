@@ -516,6 +516,7 @@ class _Compiler:
     def rules(self, sym: Symbols, low: C.Lowerer) -> tuple[list[AtomC], list[RuleC]]:
         from macoplanner.compiler import ltlf
         from macoplanner.grammar.diagnostics import SpecError
+        from macoplanner.grammar.ltlf import LtlfSyntaxError, parse_formula
         from macoplanner.grammar.parser import parse_condition
         from macoplanner.ir_schema import expr as X
 
@@ -526,8 +527,8 @@ class _Compiler:
             span = r.formula_span or r.span
             try:
                 line, col = (span.line, span.column) if r.formula_span is not None else (1, 1)
-                formula = ltlf.parse_formula(r.formula, line=line, column=col)
-            except ltlf.LtlfSyntaxError as e:
+                formula = parse_formula(r.formula, line=line, column=col)
+            except LtlfSyntaxError as e:
                 self.error("E004", f"rule {r.name}: {e.message}", span, e.help)
                 continue
             try:

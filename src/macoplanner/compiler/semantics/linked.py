@@ -69,8 +69,9 @@ class RuleRuntime:
 
     def _start_lazy(self) -> None:
         from macoplanner.compiler import ltlf
+        from macoplanner.grammar.ltlf import parse_formula
 
-        self._dfa = ltlf.compile_dfa(ltlf.parse_formula(self.rule.formula))
+        self._dfa = ltlf.compile_dfa(parse_formula(self.rule.formula))
         self._atoms = sorted(self._dfa.atoms)
         self._intern(self._dfa.initial)
 

@@ -1,6 +1,6 @@
 """Parse LTLf formulas (DESIGN.md §5) into the immutable AST.
 
-The grammar lives in `grammar/ltlf.lark` and is compiled once per process. The LALR parser
+The grammar lives in `ltlf.lark` beside this module and is compiled once per process. The LALR parser
 builds the AST inline (a transformer applied at each reduction), so no parse tree is kept and
 nothing recurses on the input's nesting depth. Any input string either parses or raises
 `LtlfSyntaxError`: no other exception escapes.
@@ -16,8 +16,8 @@ from importlib import resources
 from lark import Lark, Token, Transformer
 from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
-from macoplanner.compiler.ltlf import ast
-from macoplanner.compiler.ltlf.ast import Formula, Span
+from macoplanner.ir_schema import ltlf as ast
+from macoplanner.ir_schema.ltlf import Formula, Span
 
 #: Deeper formulas are rejected: evaluators and printers recurse on the nesting depth.
 MAX_DEPTH = 400
