@@ -36,8 +36,10 @@ from hypothesis import settings
 from hypothesis import strategies as st
 
 from macoplanner.compiler.fmt.printer import format_spec
+from macoplanner.grammar.ltlf import parse_formula
 from macoplanner.grammar.parser import _lark
 from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import ltlf
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema import plan as P
 
@@ -564,20 +566,6 @@ def _parameters(draw: Draw, names: _Names, v: Vocab) -> list[M.Parameter]:
     return out
 
 
-def template_formula(template: str, args: Sequence[Any]) -> str:
-    """The LTLf text the parser gives a templated rule (kept equal by the round-trip tests)."""
-    t, p = X.to_text, X.pattern_text
-    if template == "invariant":
-        return f"G({t(args[0])})"
-    if template == "forbid":
-        return f"G(({t(args[1])}) -> !{p(args[0])})"
-    if template == "precedence":
-        return f"!{p(args[1])} W ({t(args[0])})"
-    if template == "response":
-        return f"G(({t(args[0])}) -> F({t(args[1])}))"
-    return f"G(({t(args[0])}) -> G(!({t(args[1])})))"
-
-
 _LTL_SHAPES = ("G({a} -> X {b})", "G({a} -> WX {b})", "F({a})", "G(!({a} & {b}))", "{a} U {b}",
                "!{a} W {b}", "G({a} -> F({b}))", "H({a})", "G({a} -> O({b}))", "{a} S {b}",
                "G(({a}) | !({b}))", "{a} R {b}", "F({a}) <-> G({b})", "G({a}) & F {b}")
@@ -603,7 +591,7 @@ def _rule(draw: Draw, names: _Names, v: Vocab) -> M.Rule:
                             "keep_running"))
     args: tuple[Any, ...] = ()
     if template == "ltl":
-        formula = _ltl_formula(draw, v)
+        formula = parse_formula(_ltl_formula(draw, v))
     else:
         if template == "invariant":
             args = (_state_condition(draw, v),)
@@ -613,7 +601,7 @@ def _rule(draw: Draw, names: _Names, v: Vocab) -> M.Rule:
             args = (_state_condition(draw, v), _pattern(draw, v))
         else:
             args = (_trace_condition(draw, v), _state_condition(draw, v, depth=0))
-        formula = template_formula(template, args)
+        formula = ltlf.template_formula(template, args)
     return M.Rule(name=name, template=template, formula=formula, args=args,
                   provenance=_provenance(draw, v))
 

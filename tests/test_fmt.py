@@ -198,12 +198,12 @@ def test_size_and_shape() -> None:
     assert "control D: button { size 4 x 4 }" in out
 
 
-def test_raw_formulas_are_kept_verbatim() -> None:
+def test_raw_formulas_are_printed_from_their_tree() -> None:
     src = "device d {\n  rule r =   G( a ->  X  b )   @m:1 \"q\"\n  rule s = F(c)   # later\n}\n"
     assert fmt(src) == (
         "device d {\n"
-        '  rule r = G( a ->  X  b ) @m:1 "q"\n'
-        "  rule s = F(c)  # later\n"
+        '  rule r = G(a -> X b) @m:1 "q"\n'
+        "  rule s = F c  # later\n"
         "}\n"
     )
 

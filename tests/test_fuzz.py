@@ -241,9 +241,10 @@ def _toy(tmp_path: Path) -> tuple[M.Device, Any]:
 
 def test_reference_checks_every_effect_result(tmp_path: Path) -> None:
     from macoplanner.checker.reference import ReferenceVerifier
+    from macoplanner.grammar.parser import parse_condition
 
     d, _ = _toy(tmp_path)
-    ref = ReferenceVerifier(d)
+    ref = ReferenceVerifier(d, parse_condition)
     for initial in ({}, {"level": 50}):
         plan = {"device": "toy", "initial_state": initial, "steps": PRESS}
         assert ref.run(plan).triples() == {("parameter", "level_sp", 1)}
@@ -270,11 +271,12 @@ TURN_PLAN = [{"action": "rotate", "target": "DIAL", "value": 45}]
 def test_reference_turns_a_unitless_rotation(tmp_path: Path) -> None:
     from checker_support import compile_text
     from macoplanner.checker.reference import ReferenceVerifier
+    from macoplanner.grammar.parser import parse_condition
 
     compile_text(tmp_path, TURN)
     d = load_spec([tmp_path / "toy.maco"]).spec.device("toy")
     assert d is not None
-    res = ReferenceVerifier(d).run({"device": "toy", "steps": TURN_PLAN})
+    res = ReferenceVerifier(d, parse_condition).run({"device": "toy", "steps": TURN_PLAN})
     assert res.accepted and res.states[-1] == {"DIAL": "LOW"}
 
 

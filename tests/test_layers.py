@@ -50,10 +50,10 @@ def _layer(module: str) -> str | None:
 
 SOURCES = sorted(PKG.rglob("*.py"))
 
-# Still re-parsing rule and condition text after loading (to be removed as they stop):
-# strict, so each entry fails the suite once its module is fixed.
+# Still importing lark outside grammar/ (to be removed as they stop): strict, so each entry
+# fails the suite once its module is fixed.
 PENDING_LARK = {"compiler/fmt/printer.py"}
-PENDING_REFERENCE = {"checker/reference.py"}
+PENDING_REFERENCE: set[str] = set()
 
 
 def _cases(paths: list[Path], pending: set[str]) -> list[object]:
@@ -99,7 +99,7 @@ REFERENCE = sorted((PKG / "checker").glob("reference*.py")) + sorted(
 @pytest.mark.parametrize("path", _cases(REFERENCE, PENDING_REFERENCE))
 def test_reference_verifier_is_independent(path: Path) -> None:
     allowed = ("macoplanner.ir_schema", "macoplanner.checker.reference",
-               "macoplanner.compiler.ltlf.reference", "macoplanner.ir_schema.ltlf")
+               "macoplanner.compiler.ltlf.reference")
     bad = [f"{line}: {t}" for line, t in _imports(path)
            if t.startswith("macoplanner") and not t.startswith(allowed)
            and t not in ("macoplanner", "macoplanner.checker", "macoplanner.compiler.ltlf",

@@ -17,7 +17,7 @@ SPECS = Path(__file__).parent / "specs"
 FIXTURES = sorted((SPECS / "lint").glob("*.maco"))
 
 # Codes the static checks own; each needs a fixture that fires it.
-STATIC_CODES = {"E002", "E004", "E010", "E011", "E012", "E013", "E014", "E015", "E016", "E017",
+STATIC_CODES = {"E002", "E010", "E011", "E012", "E013", "E014", "E015", "E016", "E017",
                 "E018", "E019", "E020", "E021", "E022", "E023", "E024", "E030", "E031", "W040",
                 "E041", "E042", "E043", "E050"}
 
@@ -32,6 +32,15 @@ def lint(path: Path) -> list:
 def test_fixture_fires_exactly_where_marked(path: Path) -> None:
     got = {(d.code, d.line, d.column) for d in lint(path)}
     assert got == expectations(path)
+
+
+def test_a_formula_that_does_not_parse_is_e004_where_marked() -> None:
+    """Rule formulas are parsed with the spec: a syntax error inside one is E004 at load."""
+    path = SPECS / "syntax" / "e004_ltlf_syntax.maco"
+    result = load_spec([path])
+    assert not result.ok
+    assert {(d.code, d.line, d.column) for d in result.diagnostics} == expectations(path)
+    assert all(d.help and d.help.startswith("expected ") for d in result.diagnostics)
 
 
 def test_every_static_code_has_a_fixture_and_an_explanation() -> None:

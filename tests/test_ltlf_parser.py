@@ -103,8 +103,8 @@ def test_parse(text: str, expected: ast.Formula) -> None:
     ("x<-2", "x < -2"),
     ("voltage_ok == true", "voltage_ok == true"),
     ("300 s <= t", "300 s <= t"),
-    ("x == 1.50", "x == 1.50"),
-    ("x > 1e3", "x > 1e3"),
+    ("x == 1.50", "x == 1.5"),
+    ("press(any   button)", "press(any button)"),
 ])
 def test_atoms_have_canonical_text(text: str, atom: str) -> None:
     assert parse_formula(text) == Atom(atom)
@@ -141,14 +141,15 @@ def test_spans_do_not_affect_equality_or_hash() -> None:
 
 
 @pytest.mark.parametrize(("text", "col", "expected_word"), [
-    ("", 1, "an atom"),
-    ("a &", 4, "an atom"),
+    ("", 1, "a name"),
+    ("a &", 4, "a name"),
     ("(a", 3, "')'"),
     ("a )", 3, "end of formula"),
     ("a b", 3, "an operator"),
-    ("x == X", 6, "an atom"),
-    ("press()", 7, "an atom"),
-    ("f(a,)", 5, "'*'"),
+    ("x ==", 5, "a name"),
+    ("press()", 7, "a name"),
+    ("press(a,)", 9, "'*'"),
+    ("f(a)", 2, "an operator"),
     ("5", 2, "a comparison operator"),
     ("a % b", 3, "an operator"),
     ("G", 2, "a unary operator"),
@@ -172,12 +173,16 @@ def test_error_positions_follow_the_enclosing_file() -> None:
     assert e.message == "unexpected ')'"
 
 
-def test_reserved_words_are_not_atoms() -> None:
+def test_reserved_words_are_reserved_only_where_an_operator_may_stand() -> None:
+    """One grammar with the spec: `gear == R` compares with an enum value `R`, as in a spec."""
     for kw in ("X", "WX", "F", "G", "U", "R", "W", "Y", "O", "H", "S"):
-        with pytest.raises(LtlfSyntaxError):
-            parse_formula(f"load == {kw}")
-        with pytest.raises(LtlfSyntaxError):
-            parse_formula(f"press({kw})")
+        assert parse_formula(f"load == {kw}") == Atom(f"load == {kw}")
+        assert parse_formula(f"press({kw})") == Atom(f"press({kw})")
+        if kw in ("U", "R", "W", "S"):  # no operand before it: a name
+            assert parse_formula(kw) == Atom(kw)
+        else:
+            with pytest.raises(LtlfSyntaxError):
+                parse_formula(kw)
 
 
 def test_too_deep_is_a_syntax_error() -> None:
@@ -188,7 +193,7 @@ def test_too_deep_is_a_syntax_error() -> None:
 
 def test_grammar_is_loaded_once() -> None:
     """The LALR tables are built on first use and shared (parse speed: benchmarks/ltlf_bench.py)."""
-    from macoplanner.grammar.ltlf import _lark
+    from macoplanner.grammar.parser import _lark
 
     parse_formula("a")
     built = _lark()
@@ -239,4 +244,4 @@ def test_spec_atom_shapes_parse() -> None:
     assert atoms(f) == {"press(any button)", "rotate(K, 30 Hz)", "x < 5 %"}
     with pytest.raises(LtlfSyntaxError) as e:
         parse_formula("G(press(some button) -> a)")
-    assert (e.value.line, e.value.column) == (1, 9)
+    assert (e.value.line, e.value.column) == (1, 14)

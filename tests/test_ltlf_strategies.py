@@ -106,15 +106,17 @@ def traces(atoms: tuple[str, ...] = ATOMS, min_size: int = 1,
         lambda data: [subsets[b % len(subsets)] for b in data])
 
 
-# Atoms with the richer shapes of the concrete syntax, for parser round trips.
-# Identifiers include near-keywords (`Xa`, `WXb`, `true_`) that must stay atoms.
-_IDENT = st.sampled_from(("a", "b", "p1", "press", "OFF_BUTTON", "load", "temp_c", "_x", "Xa",
+# Atoms with the richer shapes of the concrete syntax, in canonical text, for parser round
+# trips. Identifiers include near-keywords (`Xa`, `WXb`, `true_`) that must stay atoms.
+_IDENT = st.sampled_from(("a", "b", "p1", "OFF_BUTTON", "load", "temp_c", "_x", "Xa",
                           "WXb", "Fy", "GO", "Us", "true_", "falsey", "S1", "H2O", "degC"))
-_NUMBER = st.sampled_from(("0", "5", "20", "-2.5", "300", "1.50", "1e3", "-7"))
+_NUMBER = st.sampled_from(("0", "5", "20", "-2.5", "300", "1.5", "-7"))
 _QUANTITY = st.one_of(_NUMBER, st.builds(lambda n, u: f"{n} {u}", _NUMBER, _IDENT))
-_ARG = st.one_of(_IDENT, _QUANTITY, st.just("*"))
-_CALL = st.builds(lambda n, args: f"{n}({', '.join(args)})", _IDENT,
-                  st.lists(_ARG, min_size=1, max_size=3))
+_TARGET = st.one_of(_IDENT, st.just("*"), _IDENT.map(lambda k: f"any {k}"))
+_VALUE = st.one_of(_IDENT, _QUANTITY, st.just("*"))
+_CALL = st.one_of(st.just("wait"), st.builds(
+    lambda prim, target, value: f"{prim}({target}{', ' + value if value else ''})",
+    st.sampled_from(("move_to", "press", "toggle", "rotate")), _TARGET, st.none() | _VALUE))
 _OPERAND = st.one_of(_IDENT, _QUANTITY, st.sampled_from(("true", "false")))
 _COMPARISON = st.builds(lambda a, op, b: f"{a} {op} {b}", _OPERAND,
                         st.sampled_from(("==", "!=", "<", "<=", ">", ">=")), _OPERAND)

@@ -12,7 +12,10 @@ always yields the same prompt, so repairs are reproducible and the text can be g
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from macoplanner.ir_schema.ltlf import Formula
 
 INSTRUCTIONS = (
     "You are a violation-guided plan-repair module for industrial panel operation. Given the "
@@ -181,22 +184,14 @@ def _generic(k: int) -> str:
             f"{k}, so that the rule holds when step {k} happens")
 
 
-def _required_condition(formula: str) -> str | None:
+def _required_condition(f: Formula) -> str | None:
     """q of a rule `G(p -> q)` whose q is a plain state condition, else None."""
-    from macoplanner.grammar.ltlf import LtlfSyntaxError, parse_formula
     from macoplanner.ir_schema import ltlf
 
-    try:
-        f = parse_formula(formula)
-    except LtlfSyntaxError:
-        return None
     if not (isinstance(f, ltlf.Always) and isinstance(f.a, ltlf.Implies)):
         return None
     q = f.a.b
-    temporal = (ltlf.Next, ltlf.WeakNext, ltlf.Eventually, ltlf.Always, ltlf.Until,
-                ltlf.Release, ltlf.WeakUntil, ltlf.Yesterday, ltlf.Once, ltlf.Historically,
-                ltlf.Since)
-    if any(isinstance(g, temporal) for g in ltlf.subformulas(q)):
+    if any(isinstance(g, ltlf.PAST_TYPES + ltlf.FUTURE_TYPES) for g in ltlf.subformulas(q)):
         return None
     return ltlf.to_text(q)
 

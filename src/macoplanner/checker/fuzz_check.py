@@ -76,10 +76,11 @@ class Checks:
     def __init__(self, device: Any, cd: Any) -> None:
         from macoplanner.checker.reference import ReferenceVerifier
         from macoplanner.checker.verify import Verifier
+        from macoplanner.grammar.parser import parse_condition
 
         self.cd = cd
         self.opt = Verifier(cd)
-        self.ref = ReferenceVerifier(device)
+        self.ref = ReferenceVerifier(device, parse_condition)
 
     # -------------------------------------------------------------- running
 

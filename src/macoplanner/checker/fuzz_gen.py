@@ -384,19 +384,10 @@ def _constants(device: M.Device, vars: dict[str, Any]) -> dict[str, set[float]]:
                 visit(getattr(obj, name))
 
     visit(device)
-    from macoplanner.grammar.diagnostics import SpecError
-    from macoplanner.grammar.parser import parse_condition
+    from macoplanner.ir_schema import ltlf
 
-    for r in device.rules:  # raw formulas keep their atoms as text
-        from macoplanner.grammar.ltlf import parse_formula
-        from macoplanner.ir_schema import ltlf as ast
-
-        for f in ast.subformulas(parse_formula(r.formula)):
-            if isinstance(f, ast.Atom):
-                try:
-                    visit(parse_condition(f.text))
-                except SpecError:
-                    continue
+    for r in device.rules:  # a formula is no pydantic model: visit its typed atoms
+        visit(list(ltlf.atom_exprs(r.formula).values()))
     for p in device.parameters:
         var = owner.get(p.applies_to or "", p.applies_to)
         if var in vars and vars[var].type == "number":

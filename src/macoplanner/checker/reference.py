@@ -2,8 +2,9 @@
 
 `macoplanner fuzz` compares it with the optimized verifier (`checker.verify`), which compiles
 conditions into generated code, tabulates DFAs, caches per-action plans and shares states
-between steps. This one shares nothing with that path but the IR (and the parsers that build
-it: the spec's condition syntax, LTLf formulas, the plan.json schema): conditions, patterns
+between steps. This one shares nothing with that path but the IR (rules come typed from it;
+the only text it meets, a plan's `verify` condition, is parsed by the parser it is given, the
+one that builds the IR, and the plan.json schema): conditions, patterns
 and units are evaluated by `reference_eval` over the expression trees; LTLf rules by the
 textbook evaluator `compiler.ltlf.reference.holds` plus formula progression
 (`reference_ltl`); the Safety FSM by replaying every micro-state against the transition
@@ -33,12 +34,14 @@ still open at the end.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from macoplanner.checker.reference_eval import Act, Model, RefError, State, convert
 from macoplanner.checker.reference_ltl import RuleLtl
 from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import ltlf
 from macoplanner.ir_schema import model as M
 
 MAX_AUTO_FIRINGS = 100
@@ -80,20 +83,19 @@ class RefResult:
 
 
 class ReferenceVerifier:
-    """One device; `run(plan)` verifies a plan document (a dict or `ir_schema.plan.Plan`)."""
+    """One device; `run(plan)` verifies a plan document (a dict or `ir_schema.plan.Plan`).
 
-    def __init__(self, device: M.Device) -> None:
-        from macoplanner.grammar.ltlf import parse_formula
-        from macoplanner.grammar.parser import parse_condition
+    `parse_condition` reads a plan's `verify` text (it raises on text that is no condition).
+    """
 
+    def __init__(self, device: M.Device, parse_condition: Callable[[str], X.Expr]) -> None:
         self.device = device
+        self.parse = parse_condition
         self.m = Model(device)
-        self.rules = [(r, RuleLtl(parse_formula(r.formula))) for r in device.rules]
+        self.rules = [(r, RuleLtl(r.formula)) for r in device.rules]
         self.atoms: dict[str, Any] = {}
-        for _, lt in self.rules:
-            for text in lt.atoms:
-                if text not in self.atoms:
-                    self.atoms[text] = parse_condition(text)
+        for r in device.rules:
+            self.atoms.update(ltlf.atom_exprs(r.formula))
         self.limits = self._limits()
         self.fsm_modes = {f.name: _fsm_modes(f) for f in device.fsms}
         self._conditions: dict[str, Any] = {}
@@ -219,12 +221,9 @@ class ReferenceVerifier:
         return e
 
     def _parse_condition(self, text: Any) -> Any:
-        from macoplanner.grammar.diagnostics import SpecError
-        from macoplanner.grammar.parser import parse_condition
-
         try:
-            e = parse_condition(text) if isinstance(text, str) else text
-        except SpecError as err:
+            e = self.parse(text) if isinstance(text, str) else text
+        except Exception as err:  # whatever the given parser raises on bad text
             raise RefInputError(f"verify condition: {err}") from None
         for a in X.atoms_of(e):
             for o in (a.left, a.right) if isinstance(a, X.Cmp) else (a,):

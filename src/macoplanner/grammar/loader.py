@@ -13,8 +13,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from macoplanner.grammar.build import DeviceBlock
 from macoplanner.grammar.diagnostics import Diagnostic
-from macoplanner.grammar.parser import DeviceBlock, ParsedFile, parse_source
+from macoplanner.grammar.parser import ParsedFile, parse_source
 from macoplanner.ir_schema import model as M
 
 _CATEGORIES: dict[type, str] = {

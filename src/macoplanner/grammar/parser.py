@@ -1,9 +1,10 @@
-"""Spec text → IR fragments, with positions on every item and compiler-style diagnostics.
+"""The parser driver: spec files, lone conditions and lone LTLf formulas, one grammar.
 
-The grammar is `maco.lark` (LALR(1), contextual lexer). Syntax errors are reported with the
-expected tokens and a did-you-mean for misspelled keywords, and parsing resumes after an error
-so one run reports several. Names are not resolved here (that is lint's job); this module only
-builds the typed tree.
+The grammar is `maco.lark` (LALR(1), contextual lexer); rule formulas are part of it, so they
+are parsed structurally with the rest of a spec. Syntax errors are reported in one vocabulary
+(E001; E004 inside a rule's formula) with the expected tokens and a did-you-mean for misspelled
+keywords, and parsing resumes after an error so one run reports several. `build.py` turns the
+tree into IR; names are not resolved here (that is lint's job).
 """
 
 from __future__ import annotations
@@ -12,15 +13,19 @@ import functools
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
-from lark import Lark, Token, Transformer, Tree, v_args
-from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+from lark import Lark, Tree
+from lark.exceptions import (
+    LarkError,
+    UnexpectedCharacters,
+    UnexpectedEOF,
+    UnexpectedInput,
+    UnexpectedToken,
+)
 
-from macoplanner.grammar.diagnostics import Diagnostic, did_you_mean
+from macoplanner.grammar.build import Build, DeviceBlock
+from macoplanner.grammar.diagnostics import Diagnostic, SpecError, did_you_mean
 from macoplanner.ir_schema import expr as X
-from macoplanner.ir_schema import model as M
-from macoplanner.ir_schema.span import Span
 
 GRAMMAR = Path(__file__).with_name("maco.lark")
 MAX_SYNTAX_ERRORS = 20
@@ -30,7 +35,7 @@ MAX_SYNTAX_ERRORS = 20
 def _lark() -> Lark:
     return Lark.open(
         str(GRAMMAR), parser="lalr", lexer="contextual", propagate_positions=True,
-        maybe_placeholders=False, start=["start", "condition"], cache=True,
+        maybe_placeholders=False, start=["start", "condition", "formula"], cache=True,
     )
 
 
@@ -40,15 +45,6 @@ class Comment:
     column: int
     text: str
     own_line: bool  # nothing but whitespace before it on its line
-
-
-@dataclass
-class DeviceBlock:
-    """One `device NAME { ... }` block: a device may consist of several, in several files."""
-
-    name: str
-    span: Span
-    items: list[Any] = field(default_factory=list)
 
 
 @dataclass
@@ -67,21 +63,66 @@ class ParsedFile:
 
 _TOKEN_NAMES = {
     "NAME": "a name", "STRING": "a string", "INT": "an integer", "SIGNED_NUMBER": "a number",
-    "FORMULA": "an LTLf formula", "PARAM_REF": "$value or $seconds", "CMP": "a comparison",
-    "PERCENT": "'%'", "$END": "end of file",
+    "PARAM_REF": "$value or $seconds", "CMP": "a comparison operator", "PERCENT": "'%'",
 }
+_BINARY = frozenset({"&", "|", "->", "<->", "U", "R", "W", "S"})
+_UNARY = frozenset({"!", "X", "WX", "F", "G", "Y", "O", "H"})
+_PRIMITIVES = frozenset({"move_to", "press", "toggle", "rotate", "wait"})
+#: What the end of the input is called, by start symbol.
+_END = {"start": "end of file", "condition": "end of condition", "formula": "end of formula"}
 
 
-def _describe(term: str, lark: Lark) -> str:
+@dataclass(frozen=True)
+class Problem:
+    """One syntax error in words: where (1-based, end exclusive), what, what was expected."""
+
+    line: int
+    column: int
+    end_line: int
+    end_column: int
+    message: str
+    expected: list[str]
+    guess: str | None = None  # a keyword the found name is probably a misspelling of
+
+    @property
+    def help(self) -> str | None:
+        words = self.expected
+        said = ("expected " + (words[0] if len(words) == 1 else
+                               f"{', '.join(words[:-1])} or {words[-1]}")) if words else None
+        if self.guess is None:
+            return said
+        return f"did you mean '{self.guess}'?" + (f" ({said})" if said else "")
+
+    def diagnostic(self, file: str, code: str = "E001") -> Diagnostic:
+        return Diagnostic(file, self.line, self.column, self.end_line, self.end_column,
+                          "error", code, self.message, self.help)
+
+
+def _describe(term: str, lark: Lark, end: str) -> str:
+    if term == "$END":
+        return end
     if term in _TOKEN_NAMES:
         return _TOKEN_NAMES[term]
     try:
         pattern = lark.get_terminal(term).pattern
     except KeyError:
         return term
-    if pattern.type == "str":
-        return f"'{pattern.value}'"
-    return term.lower()
+    if pattern.type != "str":
+        return term.lower()
+    if pattern.value in _BINARY:
+        return "an operator"
+    if pattern.value in _UNARY:
+        return "a unary operator"
+    if pattern.value in _PRIMITIVES:
+        return "an action pattern"
+    return f"'{pattern.value}'"
+
+
+def _words(terms: set[str], lark: Lark, end: str) -> list[str]:
+    """Words first, then quoted tokens, then the end; at most nine."""
+    words = sorted({_describe(t, lark, end) for t in terms},
+                   key=lambda w: (w == end, w.startswith("'"), w))
+    return words[:8] + ["…"] if len(words) > 9 else words
 
 
 def _keyword_values(terms: set[str], lark: Lark) -> list[str]:
@@ -96,585 +137,53 @@ def _keyword_values(terms: set[str], lark: Lark) -> list[str]:
     return out
 
 
-def _syntax_diagnostic(e: UnexpectedInput, file: str, text: str, lark: Lark) -> Diagnostic:
+def _expected(e: UnexpectedToken) -> set[str]:
+    """Exact continuations at the error (LALR's `expected` is blurred by default reductions)."""
+    try:
+        ip = e.interactive_parser
+        return set(ip.accepts()) if ip is not None else set(e.expected or ())
+    except LarkError:
+        return set(e.expected or ())
+
+
+def _problem(e: UnexpectedInput, text: str, lark: Lark, start: str) -> Problem:
+    end = _END[start]
     line, col = max(e.line, 1), max(e.column, 1)
     if isinstance(e, UnexpectedCharacters):
         ch = text[e.pos_in_stream] if e.pos_in_stream < len(text) else ""
-        expected = sorted({_describe(t, lark) for t in e.allowed or ()})
-        return Diagnostic(
-            file, line, col, line, col + 1, "error", "E001",
-            f"unexpected character {ch!r}",
-            f"expected {_join(expected)}" if expected else None,
-        )
+        return Problem(line, col, line, col + 1, f"unexpected character {ch!r}",
+                       _words(set(e.allowed or ()), lark, end))
     assert isinstance(e, UnexpectedToken | UnexpectedEOF)
     token = getattr(e, "token", None)
-    expected_terms = set(getattr(e, "expected", ()) or ())
-    expected = sorted({_describe(t, lark) for t in expected_terms})
+    terms = _expected(e) if isinstance(e, UnexpectedToken) else set(e.expected or ())
+    expected = _words(terms, lark, end)
     if token is None or token.type == "$END":
-        lines = text.splitlines() or [""]
+        lines = text.split("\n")
         line, col = len(lines), len(lines[-1]) + 1
-        return Diagnostic(file, line, col, line, col + 1, "error", "E001",
-                          "unexpected end of file", f"expected {_join(expected)}")
+        return Problem(line, col, line, col + 1, f"unexpected {end}", expected)
     found = str(token)
     width = max(1, len(found.splitlines()[0]) if found else 1)
-    help_text = f"expected {_join(expected)}"
+    guess = None
     if token.type == "NAME" or re.fullmatch(r"[A-Za-z_]\w*", found):
-        guess = did_you_mean(found, _keyword_values(expected_terms, lark))
-        if guess and guess != found:
-            help_text = f"did you mean '{guess}'? ({help_text})"
-    return Diagnostic(file, token.line or line, token.column or col, token.end_line or line,
-                      (token.end_column or col + width), "error", "E001",
-                      f"unexpected {_show(found)}", help_text)
+        guess = did_you_mean(found, _keyword_values(terms, lark))
+    return Problem(token.line or line, token.column or col, token.end_line or line,
+                   token.end_column or col + width, f"unexpected {_show(found)}", expected,
+                   guess if guess != found else None)
+
+
+def _in_formula(e: UnexpectedInput) -> bool:
+    """Whether the error lies inside a rule's LTLf formula (`rule NAME = ...` on the stack)."""
+    ip = getattr(e, "interactive_parser", None)
+    if ip is None:
+        return False
+    stack = [str(v) if not isinstance(v, Tree) else None for v in ip.parser_state.value_stack]
+    return any(stack[i:i + 1] == ["rule"] and stack[i + 2:i + 3] == ["="]
+               for i in range(len(stack)))
 
 
 def _show(tok: str) -> str:
     tok = tok.strip()
     return f"'{tok[:40]}'" if tok else "whitespace"
-
-
-def _join(items: list[str]) -> str:
-    if len(items) > 8:
-        items = items[:8] + ["…"]
-    return ", ".join(items) if items else "nothing"
-
-
-# ------------------------------------------------------------------ tree → IR
-
-
-def _unquote(s: str) -> str:
-    body = s[1:-1]
-    return re.sub(r"\\(.)", lambda m: {"n": "\n", "t": "\t"}.get(m.group(1), m.group(1)), body)
-
-
-class _Build(Transformer):
-    """Bottom-up construction of IR nodes; every node gets the span of its subtree."""
-
-    def __init__(self, file: str):
-        super().__init__(visit_tokens=False)
-        self.file = file
-
-    def _span(self, meta: Any) -> Span | None:
-        if getattr(meta, "empty", True):
-            return None
-        return Span(file=self.file, line=meta.line, column=meta.column,
-                    end_line=meta.end_line, end_column=meta.end_column)
-
-    def _tspan(self, tok: Token) -> Span:
-        return Span(file=self.file, line=tok.line, column=tok.column,
-                    end_line=tok.end_line, end_column=tok.end_column)
-
-    @staticmethod
-    def _split(children: list[Any], cls: type) -> tuple[list[Any], Any]:
-        """Separate a trailing provenance (or other marker) from a node's children."""
-        if children and isinstance(children[-1], cls):
-            return children[:-1], children[-1]
-        return children, None
-
-    # -- literals, operands, expressions
-    @v_args(meta=True)
-    def ref(self, meta, c):
-        return X.Ref(name=str(c[0]), span=self._span(meta))
-
-    @v_args(meta=True)
-    def true(self, meta, c):
-        return X.BoolLit(value=True, span=self._span(meta))
-
-    @v_args(meta=True)
-    def false(self, meta, c):
-        return X.BoolLit(value=False, span=self._span(meta))
-
-    def unit(self, c):
-        return str(c[0])
-
-    @v_args(meta=True)
-    def quantity(self, meta, c):
-        return X.Quantity(value=float(c[0]), unit=c[1] if len(c) > 1 else None,
-                          span=self._span(meta))
-
-    @v_args(meta=True)
-    def comparison(self, meta, c):
-        left, op, right = (self._operand(c[0]), str(c[1]), self._operand(c[2]))
-        return X.Cmp(left=left, op=op, right=right, span=self._span(meta))
-
-    def _operand(self, o):
-        if isinstance(o, Token):  # PARAM_REF
-            return X.ParamRef(name=str(o), span=self._tspan(o))
-        return o
-
-    @v_args(meta=True)
-    def neg(self, meta, c):
-        return X.Not(arg=c[0], span=self._span(meta))
-
-    @v_args(meta=True)
-    def conjunction(self, meta, c):
-        args = [a for x in c for a in (x.args if isinstance(x, X.And) else (x,))]
-        return X.And(args=tuple(args), span=self._span(meta))
-
-    @v_args(meta=True)
-    def disjunction(self, meta, c):
-        args = [a for x in c for a in (x.args if isinstance(x, X.Or) else (x,))]
-        return X.Or(args=tuple(args), span=self._span(meta))
-
-    @v_args(meta=True)
-    def implication(self, meta, c):
-        return X.Implies(left=c[0], right=c[1], span=self._span(meta))
-
-    # -- action patterns and primitives
-    def prim_kw(self, c):
-        return str(c[0])
-
-    @v_args(meta=True)
-    def target_name(self, meta, c):
-        return X.TargetName(name=str(c[0]), span=self._span(meta))
-
-    @v_args(meta=True)
-    def target_any(self, meta, c):
-        return X.TargetAny(span=self._span(meta))
-
-    @v_args(meta=True)
-    def target_kind(self, meta, c):
-        return X.TargetKind(control_kind=str(c[0]), span=self._span(meta))
-
-    @v_args(meta=True)
-    def star(self, meta, c):
-        return X.Wildcard(span=self._span(meta))
-
-    @v_args(meta=True)
-    def pattern(self, meta, c):
-        value = c[2] if len(c) > 2 else None
-        if isinstance(value, Token):
-            value = X.Ref(name=str(value), span=self._tspan(value))
-        return X.Pattern(primitive=c[0], target=c[1] if len(c) > 1 else None, value=value,
-                         span=self._span(meta))
-
-    def _call(self, meta, primitive: str, **kw) -> M.ActionCall:
-        return M.ActionCall(primitive=primitive, span=self._span(meta), **kw)
-
-    @v_args(meta=True)
-    def prim_move_to(self, meta, c):
-        return self._call(meta, "move_to", target=str(c[0]))
-
-    @v_args(meta=True)
-    def prim_press(self, meta, c):
-        return self._call(meta, "press", target=str(c[0]))
-
-    @v_args(meta=True)
-    def prim_toggle(self, meta, c):
-        return self._call(meta, "toggle", target=str(c[0]),
-                          value=X.Ref(name=str(c[1]), span=self._tspan(c[1])))
-
-    @v_args(meta=True)
-    def prim_rotate(self, meta, c):
-        v = c[1]
-        if isinstance(v, Token):
-            v = X.Ref(name=str(v), span=self._tspan(v))
-        return self._call(meta, "rotate", target=str(c[0]), value=v)
-
-    @v_args(meta=True)
-    def prim_verify(self, meta, c):
-        return self._call(meta, "verify", condition=c[0])
-
-    @v_args(meta=True)
-    def prim_wait(self, meta, c):
-        return self._call(meta, "wait", seconds=c[0])
-
-    # -- provenance
-    @v_args(meta=True)
-    def prov(self, meta, c):
-        alias = str(c[0])
-        nums = [int(x) for x in c[1:] if isinstance(x, Token) and x.type == "INT"]
-        quote = next((_unquote(str(x)) for x in c[1:]
-                      if isinstance(x, Token) and x.type == "STRING"), None)
-        lines = (nums[0], nums[1] if len(nums) > 1 else nums[0])
-        # `file` is filled in by the loader, which knows the manual declarations.
-        return M.Provenance(manual=alias, file="", lines=lines, quote=quote,
-                            span=self._span(meta))
-
-    def _item(self, meta, cls, children, **kw):
-        children, prov = self._split(list(children), M.Provenance)
-        return cls(span=self._span(meta), provenance=prov, **kw), children
-
-    # -- header
-    @v_args(meta=True)
-    def title(self, meta, c):
-        return ("title", _unquote(str(c[0])))
-
-    @v_args(meta=True)
-    def manual(self, meta, c):
-        return M.Manual(alias=str(c[0]), path=_unquote(str(c[1])), file="",
-                        span=self._span(meta))
-
-    @v_args(meta=True)
-    def include(self, meta, c):
-        return ("include", _unquote(str(c[0])), self._span(meta))
-
-    # -- states
-    def enum_type(self, c):
-        return ("enum", tuple(str(x) for x in c), None, None)
-
-    def bool_type(self, c):
-        return ("bool", (), None, None)
-
-    def interval(self, c):
-        return (float(c[0]), float(c[1]))
-
-    def number_type(self, c):
-        unit = next((x for x in c if isinstance(x, str) and not isinstance(x, tuple)), None)
-        rng = next((x for x in c if isinstance(x, tuple)), None)
-        return ("number", (), unit, rng)
-
-    @v_args(meta=True)
-    def state(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        kind, values, unit, rng = c[1]
-        default = c[2] if len(c) > 2 else None
-        return M.StateVar(name=str(c[0]), type=kind, values=values, unit=unit, range=rng,
-                          default=default, span=self._span(meta), provenance=prov)
-
-    # -- controls
-    def control_kind(self, c):
-        return ("kind", str(c[0]))
-
-    def positions(self, c):
-        return ("positions", tuple(str(x) for x in c))
-
-    def interval_unit(self, c):
-        return ("range", c[0], c[1] if len(c) > 1 else None)
-
-    def control_body(self, c):
-        return ("body", c)
-
-    def label(self, c):
-        return ("label", _unquote(str(c[0])))
-
-    def alias(self, c):
-        return ("aliases", tuple(_unquote(str(x)) for x in c))
-
-    def _pair_unit(self, c):
-        nums = [float(x) for x in c if isinstance(x, Token)]
-        unit = next((x for x in c if isinstance(x, str) and not isinstance(x, Token)), None)
-        return nums, unit
-
-    def at(self, c):
-        nums, unit = self._pair_unit(c)
-        return ("geom", {"at": (nums[0], nums[1]), "at_unit": unit})
-
-    def size(self, c):
-        nums, unit = self._pair_unit(c)
-        size = (nums[0], nums[1] if len(nums) > 1 else nums[0])
-        geom: dict[str, Any] = {"size": size, "size_unit": unit}
-        if len(nums) == 1:
-            geom["shape"] = "round"
-        return ("geom", geom)
-
-    def rotation(self, c):
-        nums, unit = self._pair_unit(c)
-        return ("geom", {"rotation": (nums[0], nums[1]), "rotation_unit": unit})
-
-    def shape(self, c):
-        return ("geom", {"shape": str(c[0])})
-
-    def color(self, c):
-        return ("geom", {"color": str(c[0])})
-
-    def stroke(self, c):
-        return ("geom", {"stroke": c[0]})
-
-    def travel(self, c):
-        return ("geom", {"travel": c[0]})
-
-    def force(self, c):
-        return ("geom", {"force": c[0]})
-
-    def bind(self, c):
-        return ("bind", str(c[0]))
-
-    def lit(self, c):
-        return ("lit", c[0])
-
-    def shows(self, c):
-        return ("shows", str(c[0]))
-
-    def readonly(self, c):
-        return ("readonly", True)
-
-    def default_pos(self, c):
-        return ("default", str(c[0]))
-
-    @v_args(meta=True)
-    def control(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        kw: dict[str, Any] = {"name": str(c[0])}
-        geom: dict[str, Any] = {}
-        explicit_shape = False
-        for part in c[1:]:
-            tag = part[0]
-            if tag == "kind":
-                kw["kind"] = part[1]
-            elif tag == "positions":
-                kw["positions"] = part[1]
-            elif tag == "range":
-                kw["range"], kw["unit"] = part[1], part[2]
-            elif tag == "body":
-                for attr in part[1]:
-                    if attr[0] == "geom":
-                        g = dict(attr[1])
-                        if "shape" in g and "size" not in g:
-                            explicit_shape = True
-                        elif explicit_shape:
-                            g.pop("shape", None)
-                        geom.update(g)
-                    else:
-                        kw[attr[0]] = attr[1]
-        return M.Control(geometry=M.Geometry(**geom), span=self._span(meta), provenance=prov,
-                         **kw)
-
-    # -- action model
-    @v_args(meta=True)
-    def requires(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        msg = _unquote(str(c[1])) if len(c) > 1 else None
-        return M.Requirement(condition=c[0], message=msg, span=self._span(meta), provenance=prov)
-
-    def effect_op(self, c):
-        return str(c[0])
-
-    @v_args(meta=True)
-    def effect(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        return M.Effect(var=str(c[0]), op=c[1], value=self._operand(c[2]),
-                        when=c[3] if len(c) > 3 else None, span=self._span(meta),
-                        provenance=prov)
-
-    @v_args(meta=True)
-    def action(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        return M.ActionRule(
-            pattern=c[0],
-            requires=tuple(x for x in c[1:] if isinstance(x, M.Requirement)),
-            effects=tuple(x for x in c[1:] if isinstance(x, M.Effect)),
-            span=self._span(meta), provenance=prov,
-        )
-
-    @v_args(meta=True)
-    def auto(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        return M.AutoTransition(name=str(c[0]), when=c[1], effects=tuple(c[2:]),
-                                span=self._span(meta), provenance=prov)
-
-    # -- modes, FSMs
-    @v_args(meta=True)
-    def mode(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        return M.Mode(name=str(c[0]), predicate=c[1], span=self._span(meta), provenance=prov)
-
-    def fsm_initial(self, c):
-        return ("initial", str(c[0]))
-
-    def auto_trigger(self, c):
-        return "auto"
-
-    @v_args(meta=True)
-    def transition(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        names = [str(x) for x in c if isinstance(x, Token)]
-        rest = [x for x in c if not isinstance(x, Token)]
-        trigger = rest[0]
-        guard = rest[1] if len(rest) > 1 else None
-        return M.FsmTransition(sources=tuple(names[:-1]), target=names[-1],
-                               trigger=None if trigger == "auto" else trigger, guard=guard,
-                               span=self._span(meta), provenance=prov)
-
-    @v_args(meta=True)
-    def fsm(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        initial = next((x[1] for x in c[1:] if isinstance(x, tuple)), None)
-        return M.Fsm(name=str(c[0]), initial=initial,
-                     transitions=tuple(x for x in c[1:] if isinstance(x, M.FsmTransition)),
-                     span=self._span(meta), provenance=prov)
-
-    # -- procedures
-    @v_args(meta=True)
-    def proc_pre(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        return ("pre", c[0], self._span(meta), prov)
-
-    @v_args(meta=True)
-    def proc_post(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        return ("post", c[0], self._span(meta), prov)
-
-    def step_when(self, c):
-        return ("when", c[0])
-
-    def step_pre(self, c):
-        return ("pre", c[0])
-
-    def step_post(self, c):
-        return ("post", c[0])
-
-    def branch_abort(self, c):
-        return M.Branch(kind="abort")
-
-    def branch_goto(self, c):
-        return M.Branch(kind="goto", step=int(c[0]))
-
-    def branch_run(self, c):
-        return M.Branch(kind="run", procedure=str(c[0]))
-
-    def step_guard(self, c):
-        return ("guard", M.Guard(condition=c[0], branch=c[1]))
-
-    def step_retry(self, c):
-        return ("retry", int(c[0]), c[1] if len(c) > 1 else None)
-
-    @v_args(meta=True)
-    def step(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        kw: dict[str, Any] = {"index": int(c[0]), "action": c[1]}
-        for clause in c[2:]:
-            if clause[0] == "retry":
-                kw["retry"], kw["retry_every"] = clause[1], clause[2]
-            else:
-                kw[clause[0]] = clause[1]
-        return M.ProcStep(span=self._span(meta), provenance=prov, **kw)
-
-    @v_args(meta=True)
-    def procedure(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        kw: dict[str, Any] = {"name": str(c[0]), "title": _unquote(str(c[1]))}
-        steps = []
-        for part in c[2:]:
-            if isinstance(part, M.ProcStep):
-                steps.append(part)
-            else:
-                tag, e, span, p = part
-                kw[tag], kw[f"{tag}_span"], kw[f"{tag}_provenance"] = e, span, p
-        return M.Procedure(steps=tuple(steps), span=self._span(meta), provenance=prov, **kw)
-
-    # -- S, P, G
-    @v_args(meta=True)
-    def safety(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        return M.SafetyClause(name=str(c[0]), trigger=c[1], forbid=tuple(c[2:]),
-                              span=self._span(meta), provenance=prov)
-
-    def param_nominal(self, c):
-        return ("nominal", c[0])
-
-    def param_tolerance(self, c):
-        return ("tolerance", c[0])
-
-    def param_for(self, c):
-        return ("applies_to", str(c[0]))
-
-    def param_cue(self, c):
-        return ("cue", _unquote(str(c[0])))
-
-    @v_args(meta=True)
-    def parameter(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        kw: dict[str, Any] = {"name": str(c[0]), "interval": c[1]}
-        for part in c[2:]:
-            if isinstance(part, tuple):
-                kw[part[0]] = part[1]
-            else:
-                kw["unit"] = part
-        return M.Parameter(span=self._span(meta), provenance=prov, **kw)
-
-    @v_args(meta=True)
-    def relation(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        return M.Relation(source=str(c[0]), relation=str(c[1]), target=str(c[2]),
-                          span=self._span(meta), provenance=prov)
-
-    # -- rules
-    def _rule(self, meta, c, template, args, formula, formula_span=None):
-        c, prov = self._split(list(c), M.Provenance)
-        return M.Rule(name=str(c[0]), template=template, formula=formula, args=tuple(args),
-                      formula_span=formula_span, span=self._span(meta), provenance=prov)
-
-    @v_args(meta=True)
-    def rule_ltl(self, meta, c):
-        tok: Token = c[1]
-        raw = str(tok)
-        text = raw.rstrip()
-        span = Span(file=self.file, line=tok.line, column=tok.column, end_line=tok.line,
-                    end_column=tok.column + len(text))
-        return self._rule(meta, c, "ltl", (), text, span)
-
-    @v_args(meta=True)
-    def rule_invariant(self, meta, c):
-        e = c[1]
-        return self._rule(meta, c, "invariant", (e,), f"G({X.to_text(e)})")
-
-    @v_args(meta=True)
-    def rule_forbid(self, meta, c):
-        p, e = c[1], c[2]
-        return self._rule(meta, c, "forbid", (p, e),
-                          f"G(({X.to_text(e)}) -> !{X.pattern_text(p)})")
-
-    @v_args(meta=True)
-    def rule_precedence(self, meta, c):
-        e, p = c[1], c[2]
-        return self._rule(meta, c, "precedence", (e, p),
-                          f"!{X.pattern_text(p)} W ({X.to_text(e)})")
-
-    @v_args(meta=True)
-    def rule_response(self, meta, c):
-        a, b = c[1], c[2]
-        return self._rule(meta, c, "response", (a, b),
-                          f"G(({X.to_text(a)}) -> F({X.to_text(b)}))")
-
-    @v_args(meta=True)
-    def rule_absence(self, meta, c):
-        a, b = c[1], c[2]
-        return self._rule(meta, c, "absence", (a, b),
-                          f"G(({X.to_text(a)}) -> G(!({X.to_text(b)})))")
-
-    # -- tests
-    def assignment(self, c):
-        return (str(c[0]), c[1])
-
-    def given(self, c):
-        return ("given", dict(c))
-
-    def test_steps(self, c):
-        return ("steps", tuple(c))
-
-    def test_run(self, c):
-        return ("run", str(c[0]))
-
-    @v_args(meta=True)
-    def expected_violation(self, meta, c):
-        return M.ExpectedViolation(rule=str(c[0]), step=int(c[1]), span=self._span(meta))
-
-    def expect_accepted(self, c):
-        return ("expect", "accepted", ())
-
-    def expect_rejected(self, c):
-        return ("expect", "rejected", tuple(c))
-
-    @v_args(meta=True)
-    def test(self, meta, c):
-        kw: dict[str, Any] = {"name": str(c[0])}
-        for part in c[1:]:
-            if part[0] == "expect":
-                kw["expect"], kw["expected"] = part[1], part[2]
-            else:
-                kw[part[0]] = part[1]
-        return M.SpecTest(span=self._span(meta), **kw)
-
-    # -- device and file
-    @v_args(meta=True)
-    def device(self, meta, c):
-        return DeviceBlock(name=str(c[0]), span=self._span(meta), items=list(c[1:]))
-
-    def start(self, c):
-        return list(c)
-
-    def condition(self, c):
-        return c[0]
 
 
 def parse_source(text: str, file: str) -> ParsedFile:
@@ -689,7 +198,8 @@ def parse_source(text: str, file: str) -> ParsedFile:
             tree = lark.parse(work, start="start")
             break
         except UnexpectedInput as e:
-            d = _syntax_diagnostic(e, file, text, lark)
+            d = _problem(e, text, lark, "start").diagnostic(
+                file, "E004" if _in_formula(e) else "E001")
             if diags and (d.line, d.column) <= (diags[-1].line, diags[-1].column):
                 break
             diags.append(d)
@@ -713,7 +223,7 @@ def parse_source(text: str, file: str) -> ParsedFile:
     if diags or tree is None:
         return ParsedFile(file, text, [], diags, comments)
     try:
-        blocks = _Build(file).transform(tree)
+        blocks = Build(file).transform(tree)
     except Exception as e:  # tree shape broken by error recovery or an IR validation error
         cause = getattr(e, "orig_exc", e)
         diags.append(Diagnostic(file, 1, 1, 1, 2, "error", "E001", f"cannot build IR: {cause}"))
@@ -740,16 +250,34 @@ def _blank_statement(text: str, line: int) -> str:
     return "\n".join(lines)
 
 
+class FragmentError(Exception):
+    """A lone condition or formula that does not parse."""
+
+    def __init__(self, problem: Problem) -> None:
+        super().__init__(f"{problem.line}:{problem.column}: {problem.message}")
+        self.problem = problem
+
+
+def parse_fragment(text: str, start: str, file: str) -> object:
+    """Parse `text` from the `condition` or the `formula` start symbol into IR.
+
+    Raises FragmentError; the builder is not recursive, so depth is the caller's limit."""
+    lark = _lark()
+    try:
+        tree = lark.parse(text, start=start)
+    except UnexpectedInput as e:
+        raise FragmentError(_problem(e, text, lark, start)) from None
+    return Build(file).transform(tree.children[0])
+
+
 def parse_condition(text: str, file: str = "<condition>") -> X.Expr:
     """Parse a condition in the spec's expression syntax (plan `verify` steps, task goals).
 
     Raises SpecError with E001 diagnostics whose columns point into `text`.
     """
-    from macoplanner.grammar.diagnostics import SpecError
-
-    lark = _lark()
     try:
-        tree = lark.parse(text, start="condition")
-    except UnexpectedInput as e:
-        raise SpecError([_syntax_diagnostic(e, file, text, lark)]) from None
-    return _Build(file).transform(tree)
+        e = parse_fragment(text, "condition", file)
+    except FragmentError as err:
+        raise SpecError([err.problem.diagnostic(file)]) from None
+    assert not isinstance(e, list)
+    return e  # type: ignore[return-value]

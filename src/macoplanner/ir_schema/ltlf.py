@@ -1,6 +1,8 @@
-"""Immutable LTLf abstract syntax.
+"""Immutable LTLf abstract syntax: the formula of every IR rule.
 
-Nodes are frozen dataclasses. Each carries an optional source `span` that is excluded from
+Atoms are typed: a spec's atom carries the IR's own condition (`Cmp`, `Ref`) or action
+pattern (`Pattern`) and is identified by its canonical text, the key of DFA letters and
+reports, printed from that tree and never parsed back. Nodes are frozen dataclasses. Each carries an optional source `span` that is excluded from
 equality and hashing, so formulas parsed from different places compare equal when they say the
 same thing. Hashes are cached on first use because formulas are dictionary keys everywhere
 (DFA cache, translation closure) and a recursive re-hash per lookup would be quadratic.
@@ -8,9 +10,15 @@ same thing. Hashes are cached on first use because formulas are dictionary keys 
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, fields
-from typing import ClassVar, NamedTuple
+from typing import Annotated, Any, ClassVar, Literal, NamedTuple
+
+from pydantic import BaseModel, ConfigDict, Field, GetCoreSchemaHandler
+from pydantic_core import core_schema
+
+from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import span as S
 
 
 class Span(NamedTuple):
@@ -20,6 +28,11 @@ class Span(NamedTuple):
     column: int
     end_line: int
     end_column: int
+
+    @staticmethod
+    def of(s: S.Span | None) -> Span | None:
+        """The position of an IR span (the file is the rule's)."""
+        return None if s is None else Span(s.line, s.column, s.end_line, s.end_column)
 
 
 class Formula:
@@ -38,6 +51,19 @@ class Formula:
     def __str__(self) -> str:
         return to_text(self)
 
+    @classmethod
+    def __get_pydantic_core_schema__(cls, source: Any,
+                                     handler: GetCoreSchemaHandler) -> core_schema.CoreSchema:
+        """In the IR a formula is this tree; in JSON it is a `FormulaNode` tree."""
+        node = handler.generate_schema(FormulaNode)
+        from_json = core_schema.no_info_after_validator_function(from_node, node)
+        return core_schema.json_or_python_schema(
+            json_schema=from_json,
+            python_schema=core_schema.union_schema(
+                [core_schema.is_instance_schema(Formula), from_json]),
+            serialization=core_schema.plain_serializer_function_ser_schema(
+                to_node, return_schema=node))
+
 
 def _span() -> Span | None:
     return field(default=None, compare=False, repr=False, kw_only=True)  # type: ignore[return-value]
@@ -54,6 +80,7 @@ def _node(cls: type) -> type:
     """
     cls = dataclass(frozen=True, slots=True)(cls)
     names = tuple(f.name for f in fields(cls) if f.compare)
+    extra = tuple(f.name for f in fields(cls) if f.kw_only)
     tag = cls.__name__
 
     def __hash__(self: Formula) -> int:
@@ -65,15 +92,15 @@ def _node(cls: type) -> type:
 
     def __reduce__(self: Formula) -> tuple[object, ...]:
         return (_rebuild, (type(self), tuple(getattr(self, n) for n in names),
-                           self.span))  # type: ignore[attr-defined]
+                           {n: getattr(self, n) for n in extra}))
 
     cls.__hash__ = __hash__  # type: ignore[assignment]
     cls.__reduce__ = __reduce__  # type: ignore[assignment]
     return cls
 
 
-def _rebuild(cls: type, args: tuple[object, ...], span: Span | None) -> Formula:
-    return cls(*args, span=span)
+def _rebuild(cls: type, args: tuple[object, ...], kwargs: dict[str, object]) -> Formula:
+    return cls(*args, **kwargs)
 
 
 @_node
@@ -92,14 +119,26 @@ class Bottom(Formula):
     prec: ClassVar[int] = 9
 
 
+AtomExpr = X.Cmp | X.Ref | X.Pattern
+
+
 @_node
 class Atom(Formula):
-    """An opaque proposition identified by its canonical text (`press(OFF_BUTTON)`, `x < 5`)."""
+    """A proposition identified by its canonical text (`press(OFF_BUTTON)`, `x < 5`).
+
+    `expr` is what the text says, typed: a comparison, a boolean variable or mode, or an action
+    pattern. Atoms made by the parser always have it; letters of exported guards do not.
+    """
 
     text: str
+    expr: AtomExpr | None = field(default=None, compare=False, repr=False, kw_only=True)
     span: Span | None = _span()
     _hash: int | None = _cache()
     prec: ClassVar[int] = 9
+
+    @staticmethod
+    def of(e: AtomExpr, span: Span | None = None) -> Atom:
+        return Atom(X.to_text(e), expr=e, span=span if span is not None else Span.of(e.span))
 
 
 class Unary(Formula):
@@ -379,3 +418,79 @@ def to_text(f: Formula) -> str:
     if f.b.prec < f.prec or (f.b.prec == f.prec and not f.right_assoc):
         right = f"({right})"
     return f"{left} {f.symbol} {right}"
+
+
+def from_condition(e: X.Expr, span: Span | None = None) -> Formula:
+    """A condition as a formula over its atoms (rule templates); `span` for nodes without one."""
+    here = Span.of(e.span) or span
+    if isinstance(e, X.BoolLit):
+        return Top(span=here) if e.value else Bottom(span=here)
+    if isinstance(e, X.Cmp | X.Ref | X.Pattern):
+        return Atom.of(e, here)
+    if isinstance(e, X.Not):
+        return Not(from_condition(e.arg, span), span=here)
+    if isinstance(e, X.Implies):
+        return Implies(from_condition(e.left, span), from_condition(e.right, span), span=here)
+    join = And if isinstance(e, X.And) else Or
+    out = from_condition(e.args[0], span)
+    for a in e.args[1:]:
+        out = join(out, from_condition(a, span), span=here)
+    return out
+
+
+def template_formula(template: str, args: Sequence[X.Expr], span: Span | None = None) -> Formula:
+    """The formula a rule template means, over its arguments (docs/spec-language.md); the
+    nodes the template adds get `span`, the rule's."""
+    f = [from_condition(a, span) for a in args]
+    if template == "invariant":  # G e
+        return Always(f[0], span=span)
+    if template == "forbid":  # G(e -> !p), args (p, e)
+        return Always(Implies(f[1], Not(f[0], span=span), span=span), span=span)
+    if template == "precedence":  # !p W e, args (e, p)
+        return WeakUntil(Not(f[1], span=span), f[0], span=span)
+    if template == "response":  # G(a -> F b)
+        return Always(Implies(f[0], Eventually(f[1], span=span), span=span), span=span)
+    if template == "absence":  # G(a -> G !b)
+        return Always(Implies(f[0], Always(Not(f[1], span=span), span=span), span=span),
+                      span=span)
+    raise ValueError(f"not a rule template: {template}")
+
+
+def atom_exprs(f: Formula) -> dict[str, AtomExpr | None]:
+    """Canonical text → typed atom, for every atom of `f`."""
+    return {g.text: g.expr for g in subformulas(f) if isinstance(g, Atom)}
+
+
+# ------------------------------------------------------------------ JSON form
+
+Op = Literal["true", "false", "atom", "!", "X", "WX", "F", "G", "Y", "O", "H", "U", "R", "W",
+             "S", "&", "|", "->", "<->"]
+_BY_SYMBOL: dict[str, type] = {c.symbol: c for c in (Top, Bottom, *UNARY_TYPES, *BINARY_TYPES)}
+
+
+class FormulaNode(BaseModel):
+    """One LTLf node in JSON: its operator, its operands, and for an atom the typed atom."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+    op: Op
+    args: tuple[FormulaNode, ...] = ()
+    text: str | None = Field(default=None, description="an atom's canonical text")
+    atom: Annotated[X.Cmp | X.Ref | X.Pattern, Field(discriminator="kind")] | None = None
+    span: tuple[int, int, int, int] | None = None
+
+
+def to_node(f: Formula) -> FormulaNode:
+    span = tuple(f.span) if f.span is not None else None  # type: ignore[attr-defined]
+    if isinstance(f, Atom):
+        return FormulaNode(op="atom", text=f.text, atom=f.expr, span=span)  # type: ignore[arg-type]
+    return FormulaNode(op=f.symbol, args=tuple(to_node(c) for c in f.children),  # type: ignore[arg-type]
+                       span=span)
+
+
+def from_node(n: FormulaNode) -> Formula:
+    span = Span(*n.span) if n.span is not None else None
+    if n.op == "atom":
+        if n.atom is not None:
+            return Atom.of(n.atom, span)
+        return Atom(n.text or "", span=span)
+    return _BY_SYMBOL[n.op](*(from_node(a) for a in n.args), span=span)

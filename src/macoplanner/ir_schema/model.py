@@ -12,6 +12,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from macoplanner.ir_schema.expr import BoolLit, Expr, Operand, Pattern, Quantity, Ref
+from macoplanner.ir_schema.ltlf import Formula
 from macoplanner.ir_schema.span import Span
 
 
@@ -233,13 +234,13 @@ RuleTemplate = Literal["ltl", "invariant", "forbid", "precedence", "response", "
 
 
 class Rule(Item):
-    """A temporal rule. Templates keep their arguments; `formula` is always the LTLf text."""
+    """A temporal rule: the template as written with its arguments, and the LTLf formula it
+    means (for `ltl`, the formula as written), a tree over typed atoms built by the parser."""
 
     name: str
     template: RuleTemplate
-    formula: str
+    formula: Formula
     args: tuple[Expr, ...] = ()
-    formula_span: Span | None = None
 
 
 # ------------------------------------------------------------------ tests inside specs

@@ -15,7 +15,8 @@ from typing import Any
 from lark import Tree
 
 from macoplanner.compiler.fmt.doc import Node, Range, attach, render
-from macoplanner.grammar.parser import DeviceBlock, ParsedFile
+from macoplanner.grammar.build import DeviceBlock
+from macoplanner.grammar.parser import ParsedFile
 from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema.span import Span

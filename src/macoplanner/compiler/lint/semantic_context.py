@@ -47,19 +47,13 @@ class DeviceContext:
 
     def __post_init__(self) -> None:
         from macoplanner.compiler.ltlf import compile_dfa
-        from macoplanner.grammar.ltlf import LtlfSyntaxError, parse_formula
 
         self.linked = LinkedDevice(self.cd)
         compiled = {r.name for r in self.cd.rules}
         for r in self.device.rules:
-            if r.name not in compiled:
-                continue
-            try:
-                f = parse_formula(r.formula)
-            except LtlfSyntaxError:  # pragma: no cover - the compiler parsed it already
-                continue
-            self.formulas[r.name] = f
-            self.dfas[r.name] = compile_dfa(f)  # cached by formula in the LTLf engine
+            if r.name in compiled:
+                self.formulas[r.name] = r.formula
+                self.dfas[r.name] = compile_dfa(r.formula)  # cached by formula in the engine
 
     @functools.cached_property
     def space(self) -> Any:

@@ -93,18 +93,22 @@ def _vacuous(ctx: DeviceContext, r: M.Rule) -> None:
 
 
 def trigger(r: M.Rule, f: ast.Formula) -> tuple[str, ast.Formula] | None:
-    """The rule's trigger as (text, propositional formula), where it has one."""
-    if r.template == "forbid" and isinstance(f, ast.Always) and isinstance(f.a, ast.Implies):
+    """The rule's trigger as (text, propositional formula), where it has one: read from the
+    template's arguments; a raw formula has one when it reads `G(a -> ...)`."""
+    def of(e: X.Expr) -> tuple[str, ast.Formula]:
+        return X.to_text(e), ast.from_condition(e)
+
+    if r.template == "forbid":  # the `when` together with the forbidden action
         p, e = r.args
-        forbidden = f.a.b.a if isinstance(f.a.b, ast.Not) else None
-        if forbidden is not None and _propositional(f.a.a):
-            return (f"{X.to_text(e)} & {X.to_text(p)}", ast.And(f.a.a, forbidden))
-    if r.template == "precedence" and isinstance(f, ast.WeakUntil) and isinstance(f.a, ast.Not):
-        return X.to_text(r.args[1]), f.a.a
+        return f"{X.to_text(e)} & {X.to_text(p)}", ast.And(of(e)[1], of(p)[1])
+    if r.template == "precedence":
+        return of(r.args[1])
+    if r.template in ("response", "absence"):
+        return of(r.args[0])
+    if r.template == "invariant":
+        return of(r.args[0].left) if isinstance(r.args[0], X.Implies) else None
     if isinstance(f, ast.Always) and isinstance(f.a, ast.Implies) and _propositional(f.a.a):
-        text = X.to_text(r.args[0]) if r.template in ("response", "absence") else \
-            ast.to_text(f.a.a)
-        return text, f.a.a
+        return ast.to_text(f.a.a), f.a.a
     return None
 
 

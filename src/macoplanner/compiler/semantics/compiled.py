@@ -2,7 +2,7 @@
 
 Names are resolved through `compiler.symbols` (the one symbol table), conditions lowered by
 `conditions.Lowerer`, units converted by pint at compile time only, LTLf rules translated to
-DFAs by `compiler.ltlf` and tabulated into integer transition tables, and every condition,
+DFAs and tabulated into integer transition tables (`rules.py`), and every condition,
 effect value, mode function and the trace-labeling function generated as one Python module
 whose code object is stored (marshal) with the model. The result holds no pydantic objects,
 no closures and no pint quantities, so it pickles into the on-disk cache (`cache.py`) and a
@@ -16,13 +16,12 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from macoplanner.compiler.semantics import conditions as C
+from macoplanner.compiler.semantics.definitions import Definitions, verify_table
 from macoplanner.compiler.semantics.patterns import PatternTable, pattern_key
+from macoplanner.compiler.semantics.rules import AtomC, RuleC, lower_rules
 from macoplanner.compiler.semantics.symtab import ControlInfo, SlotInfo, Source, Symbols
 from macoplanner.compiler.semantics.unitconv import UnitTable, build_table
 from macoplanner.compiler.semantics.values import fmt_number
-
-#: Rules with more atoms than this are tabulated lazily at check time instead of compile time.
-MAX_TABULATED_ATOMS = 10
 
 
 class CompileError(Exception):
@@ -113,30 +112,6 @@ class LimitC:
     hi: float
     text: str
     source: Source | None
-
-
-@dataclass(frozen=True)
-class AtomC:
-    """An atom of the LTLf rules: a state proposition or an action event."""
-
-    text: str
-    kind: str  # "state" | "action"
-    cond: int  # state: lowered condition; action: pattern index
-    deps: frozenset[int]
-
-
-@dataclass
-class RuleC:
-    name: str
-    template: str
-    formula: str
-    atoms: tuple[int, ...]  # global atom indices, in the DFA's letter-bit order
-    initial: int = 0
-    table: list[list[int]] | None = None  # table[state][local letter] → state
-    accepting: frozenset[int] = frozenset()
-    dead: frozenset[int] = frozenset()
-    deps: frozenset[int] = frozenset()
-    source: Source | None = None
 
 
 @dataclass
@@ -284,7 +259,7 @@ class _Compiler:
                       {n: s.kind for n, s in self.table.symbols.items()})
         # Modes and LEDs may refer to each other: each is lowered on first use (refusing
         # cycles) and stored in the symbols for every later condition.
-        defs = _Definitions(self, sym)
+        defs = Definitions(self, sym)
         for name in [*defs.modes, *defs.leds]:
             defs.lower(name, None)
         for c in d.controls:  # an LED without `lit` is never lit
@@ -413,7 +388,7 @@ class _Compiler:
         fsms = [self.fsm(sym, base, f) for f in d.fsms]
         limits = self.limits(sym)
         self.limit_list = limits
-        atoms, rules = self.rules(sym, base)
+        atoms, rules = lower_rules(self, d.rules, base, source_of)
         code = self.generate(sym, fsms, atoms)
         table = verify_table(sym, self.units)
         if self.diags:
@@ -512,64 +487,6 @@ class _Compiler:
                               source_of(p)))
         return out
 
-    # -- LTLf rules
-    def rules(self, sym: Symbols, low: C.Lowerer) -> tuple[list[AtomC], list[RuleC]]:
-        from macoplanner.compiler import ltlf
-        from macoplanner.grammar.diagnostics import SpecError
-        from macoplanner.grammar.ltlf import LtlfSyntaxError, parse_formula
-        from macoplanner.grammar.parser import parse_condition
-        from macoplanner.ir_schema import expr as X
-
-        atoms: list[AtomC] = []
-        atom_index: dict[str, int] = {}
-        rules: list[RuleC] = []
-        for r in self.device.rules:
-            span = r.formula_span or r.span
-            try:
-                line, col = (span.line, span.column) if r.formula_span is not None else (1, 1)
-                formula = parse_formula(r.formula, line=line, column=col)
-            except LtlfSyntaxError as e:
-                self.error("E004", f"rule {r.name}: {e.message}", span, e.help)
-                continue
-            try:
-                dfa = ltlf.compile_dfa(formula)
-            except Exception as e:  # the engine's own errors (size limits) are spec errors
-                self.error("E004", f"rule {r.name}: cannot build its automaton: {e}", span)
-                continue
-            local = sorted(dfa.atoms)
-            idxs = []
-            ok = True
-            for text in local:
-                if text not in atom_index:
-                    try:
-                        e = parse_condition(text)
-                        if isinstance(e, X.Pattern):
-                            atom = AtomC(text, "action", self.patterns.index(e), frozenset())
-                        else:
-                            lowered = low.lower(e)
-                            atom = AtomC(text, "state", self.cond(lowered), C.deps(lowered))
-                    except SpecError as err:
-                        self.error("E004", f"rule {r.name}: atom '{text}' is not a condition: "
-                                   f"{err.diagnostics[0].message}", span)
-                        ok = False
-                        continue
-                    except C.LowerError as err:
-                        self.error(err.code, f"rule {r.name}: {err.message}", span, err.help)
-                        ok = False
-                        continue
-                    atom_index[text] = len(atoms)
-                    atoms.append(atom)
-                idxs.append(atom_index[text])
-            if not ok:
-                continue
-            rule = RuleC(r.name, r.template, r.formula, tuple(idxs),
-                         deps=frozenset().union(*(atoms[i].deps for i in idxs)),
-                         source=source_of(r))
-            if len(local) <= MAX_TABULATED_ATOMS:
-                tabulate(rule, dfa, local)
-            rules.append(rule)
-        return atoms, rules
-
     # -- code generation
     def generate(self, sym: Symbols, fsms: list[FsmC], atoms: list[AtomC]) -> bytes:
         lines = ["# generated by macoplanner.compiler.semantics.compiled"]
@@ -610,117 +527,6 @@ class _Compiler:
             lines.append("\n".join(body))
         source = "\n\n".join(lines) + "\n"
         return marshal.dumps(compile(source, f"<checker:{self.device.name}>", "exec"))
-
-
-def verify_table(sym: Symbols, units: UnitTable) -> dict[str, C.LCond]:
-    """Every one-atom condition over the device's names, lowered, by canonical text: a
-    variable or control against each of its values (== and !=), an LED against ON/OFF, a
-    boolean or a mode on its own or negated."""
-    from macoplanner.ir_schema import expr as X
-
-    low = C.Lowerer(sym, units)
-    exprs: list[Any] = []
-    names = [*(s.name for s in sym.slots), *(c for c in sym.controls
-                                               if c not in sym.slot_index)]
-    for name in names:
-        c = sym.controls.get(name)
-        if c is not None and c.kind == "led":
-            values: tuple[str, ...] = ("ON", "OFF")
-        else:
-            slot = sym.slot_of(name)
-            if slot is None:
-                continue
-            info = sym.slots[slot]
-            if info.type == "bool":
-                exprs += [X.Ref(name=name), X.Not(arg=X.Ref(name=name))]
-                exprs += [X.Cmp(left=X.Ref(name=name), op=op, right=X.BoolLit(value=v))
-                          for op in ("==", "!=") for v in (True, False)]
-                continue
-            values = info.values
-        exprs += [X.Cmp(left=X.Ref(name=name), op=op, right=X.Ref(name=v))
-                  for op in ("==", "!=") for v in values]
-    for m in sym.modes:
-        exprs += [X.Ref(name=m), X.Not(arg=X.Ref(name=m))]
-    out: dict[str, C.LCond] = {}
-    for e in exprs:
-        try:
-            out[X.to_text(e)] = low.lower(e)
-        except C.LowerError:
-            continue
-    return out
-
-
-class _Definitions:
-    """Lowers modes and LED `lit` conditions on demand, so that they may use each other in
-    any order; a definition that uses itself is an error."""
-
-    def __init__(self, compiler: _Compiler, sym: Symbols) -> None:
-        d = compiler.device
-        self.compiler = compiler
-        self.sym = sym
-        self.modes = {m.name: m for m in d.modes}
-        self.leds = {c.name: c for c in d.controls if c.kind == "led" and c.lit is not None}
-        self.names = set(self.modes)
-        self.visiting: set[str] = set()
-
-    def lower(self, name: str, span: Any) -> C.LCond:
-        from macoplanner.ir_schema import expr as X
-
-        sym = self.sym
-        if name in sym.modes:
-            return sym.modes[name]
-        if name in self.leds and sym.controls[name].lit is not None:
-            return sym.controls[name].lit
-        if name not in self.modes and name not in self.leds:  # an LED without `lit`
-            return C.FALSE
-        item = self.modes.get(name) or self.leds[name]
-        expr = item.predicate if name in self.modes else item.lit
-        if name in self.visiting:
-            self.compiler.error("E013", f"'{name}' is defined in terms of itself", item.span)
-            return C.FALSE
-        self.visiting.add(name)
-        try:
-            lowered = C.Lowerer(sym, self.compiler.units, self.compiler.patterns,
-                                modes=self).lower(expr)
-        except C.LowerError as e:
-            self.compiler.lower_error(e, item.span)
-            lowered = C.FALSE
-        finally:
-            self.visiting.discard(name)
-        if name in self.modes:
-            sym.modes[name] = lowered
-            sym.mode_texts[name] = X.to_text(expr)
-        else:
-            sym.controls[name] = replace(sym.controls[name], lit=lowered,
-                                         lit_text=X.to_text(expr))
-        return lowered
-
-
-def tabulate(rule: RuleC, dfa: Any, local: list[str]) -> None:
-    """Explore the DFA from its initial state over every letter of its atoms and store the
-    reachable part as an integer table, with accepting and dead states."""
-    ids: dict[Any, int] = {dfa.initial: 0}
-    order = [dfa.initial]
-    table: list[list[int]] = []
-    n = len(local)
-    letters = [frozenset(local[b] for b in range(n) if (m >> b) & 1) for m in range(1 << n)]
-    i = 0
-    while i < len(order):
-        q = order[i]
-        row = []
-        for letter in letters:
-            nq = dfa.step(q, letter)
-            j = ids.get(nq)
-            if j is None:
-                j = ids[nq] = len(order)
-                order.append(nq)
-            row.append(j)
-        table.append(row)
-        i += 1
-    rule.initial = 0
-    rule.table = table
-    rule.accepting = frozenset(ids[q] for q in order if q in dfa.accepting)
-    rule.dead = frozenset(ids[q] for q in order if dfa.is_dead(q))
 
 
 def _quantity_units(device: Any) -> set[str | None]:

@@ -22,11 +22,11 @@ from macoplanner.compiler.semantics.compiled import (
     EffC,
     LimitC,
     ReqC,
-    RuleC,
     SafetyC,
     TransC,
 )
 from macoplanner.compiler.semantics.patterns import Action, match_bits
+from macoplanner.compiler.semantics.rules import RuleC
 from macoplanner.compiler.semantics.values import UNKNOWN
 
 CondFn = Callable[[list[Any], tuple[Any, ...]], Any]
@@ -69,9 +69,9 @@ class RuleRuntime:
 
     def _start_lazy(self) -> None:
         from macoplanner.compiler import ltlf
-        from macoplanner.grammar.ltlf import parse_formula
 
-        self._dfa = ltlf.compile_dfa(parse_formula(self.rule.formula))
+        assert self.rule.tree is not None  # kept by the compiler exactly for lazy rules
+        self._dfa = ltlf.compile_dfa(self.rule.tree)
         self._atoms = sorted(self._dfa.atoms)
         self._intern(self._dfa.initial)
 

@@ -1,0 +1,593 @@
+"""Parse tree → IR: every node with the span of its source text.
+
+The driver (`parser.py`) runs the grammar and recovers from errors; this module only builds
+the typed IR from a tree, rule formulas included, so nothing downstream re-parses text.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+from lark import Token, v_args
+from lark.visitors import Transformer_NonRecursive
+
+from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import ltlf as L
+from macoplanner.ir_schema import model as M
+from macoplanner.ir_schema.span import Span
+
+
+@dataclass
+class DeviceBlock:
+    """One `device NAME { ... }` block: a device may consist of several, in several files."""
+
+    name: str
+    span: Span
+    items: list[Any] = field(default_factory=list)
+
+
+def _unquote(s: str) -> str:
+    body = s[1:-1]
+    return re.sub(r"\\(.)", lambda m: {"n": "\n", "t": "\t"}.get(m.group(1), m.group(1)), body)
+
+
+class Build(Transformer_NonRecursive):
+    """Bottom-up construction of IR nodes; every node gets the span of its subtree.
+
+    Not recursive, so formulas nest as deep as the driver allows.
+    """
+
+    def __init__(self, file: str):
+        super().__init__(visit_tokens=False)
+        self.file = file
+
+    def _span(self, meta: Any) -> Span | None:
+        if getattr(meta, "empty", True):
+            return None
+        return Span(file=self.file, line=meta.line, column=meta.column,
+                    end_line=meta.end_line, end_column=meta.end_column)
+
+    def _tspan(self, tok: Token) -> Span:
+        return Span(file=self.file, line=tok.line, column=tok.column,
+                    end_line=tok.end_line, end_column=tok.end_column)
+
+    @staticmethod
+    def _split(children: list[Any], cls: type) -> tuple[list[Any], Any]:
+        """Separate a trailing provenance (or other marker) from a node's children."""
+        if children and isinstance(children[-1], cls):
+            return children[:-1], children[-1]
+        return children, None
+
+    # -- literals, operands, expressions
+    @v_args(meta=True)
+    def ref(self, meta, c):
+        return X.Ref(name=str(c[0]), span=self._span(meta))
+
+    @v_args(meta=True)
+    def true(self, meta, c):
+        return X.BoolLit(value=True, span=self._span(meta))
+
+    @v_args(meta=True)
+    def false(self, meta, c):
+        return X.BoolLit(value=False, span=self._span(meta))
+
+    def unit(self, c):
+        return str(c[0])
+
+    @v_args(meta=True)
+    def quantity(self, meta, c):
+        return X.Quantity(value=float(c[0]), unit=c[1] if len(c) > 1 else None,
+                          span=self._span(meta))
+
+    @v_args(meta=True)
+    def comparison(self, meta, c):
+        left, op, right = (self._operand(c[0]), str(c[1]), self._operand(c[2]))
+        return X.Cmp(left=left, op=op, right=right, span=self._span(meta))
+
+    def _operand(self, o):
+        if isinstance(o, Token):  # PARAM_REF
+            return X.ParamRef(name=str(o), span=self._tspan(o))
+        return o
+
+    @v_args(meta=True)
+    def neg(self, meta, c):
+        return X.Not(arg=c[0], span=self._span(meta))
+
+    @v_args(meta=True)
+    def conjunction(self, meta, c):
+        args = [a for x in c for a in (x.args if isinstance(x, X.And) else (x,))]
+        return X.And(args=tuple(args), span=self._span(meta))
+
+    @v_args(meta=True)
+    def disjunction(self, meta, c):
+        args = [a for x in c for a in (x.args if isinstance(x, X.Or) else (x,))]
+        return X.Or(args=tuple(args), span=self._span(meta))
+
+    @v_args(meta=True)
+    def implication(self, meta, c):
+        return X.Implies(left=c[0], right=c[1], span=self._span(meta))
+
+    # -- action patterns and primitives
+    def prim_kw(self, c):
+        return str(c[0])
+
+    @v_args(meta=True)
+    def target_name(self, meta, c):
+        return X.TargetName(name=str(c[0]), span=self._span(meta))
+
+    @v_args(meta=True)
+    def target_any(self, meta, c):
+        return X.TargetAny(span=self._span(meta))
+
+    @v_args(meta=True)
+    def target_kind(self, meta, c):
+        return X.TargetKind(control_kind=str(c[0]), span=self._span(meta))
+
+    @v_args(meta=True)
+    def star(self, meta, c):
+        return X.Wildcard(span=self._span(meta))
+
+    @v_args(meta=True)
+    def pattern(self, meta, c):
+        value = c[2] if len(c) > 2 else None
+        if isinstance(value, Token):
+            value = X.Ref(name=str(value), span=self._tspan(value))
+        return X.Pattern(primitive=c[0], target=c[1] if len(c) > 1 else None, value=value,
+                         span=self._span(meta))
+
+    def _call(self, meta, primitive: str, **kw) -> M.ActionCall:
+        return M.ActionCall(primitive=primitive, span=self._span(meta), **kw)
+
+    @v_args(meta=True)
+    def prim_move_to(self, meta, c):
+        return self._call(meta, "move_to", target=str(c[0]))
+
+    @v_args(meta=True)
+    def prim_press(self, meta, c):
+        return self._call(meta, "press", target=str(c[0]))
+
+    @v_args(meta=True)
+    def prim_toggle(self, meta, c):
+        return self._call(meta, "toggle", target=str(c[0]),
+                          value=X.Ref(name=str(c[1]), span=self._tspan(c[1])))
+
+    @v_args(meta=True)
+    def prim_rotate(self, meta, c):
+        v = c[1]
+        if isinstance(v, Token):
+            v = X.Ref(name=str(v), span=self._tspan(v))
+        return self._call(meta, "rotate", target=str(c[0]), value=v)
+
+    @v_args(meta=True)
+    def prim_verify(self, meta, c):
+        return self._call(meta, "verify", condition=c[0])
+
+    @v_args(meta=True)
+    def prim_wait(self, meta, c):
+        return self._call(meta, "wait", seconds=c[0])
+
+    # -- provenance
+    @v_args(meta=True)
+    def prov(self, meta, c):
+        alias = str(c[0])
+        nums = [int(x) for x in c[1:] if isinstance(x, Token) and x.type == "INT"]
+        quote = next((_unquote(str(x)) for x in c[1:]
+                      if isinstance(x, Token) and x.type == "STRING"), None)
+        lines = (nums[0], nums[1] if len(nums) > 1 else nums[0])
+        # `file` is filled in by the loader, which knows the manual declarations.
+        return M.Provenance(manual=alias, file="", lines=lines, quote=quote,
+                            span=self._span(meta))
+
+    def _item(self, meta, cls, children, **kw):
+        children, prov = self._split(list(children), M.Provenance)
+        return cls(span=self._span(meta), provenance=prov, **kw), children
+
+    # -- header
+    @v_args(meta=True)
+    def title(self, meta, c):
+        return ("title", _unquote(str(c[0])))
+
+    @v_args(meta=True)
+    def manual(self, meta, c):
+        return M.Manual(alias=str(c[0]), path=_unquote(str(c[1])), file="",
+                        span=self._span(meta))
+
+    @v_args(meta=True)
+    def include(self, meta, c):
+        return ("include", _unquote(str(c[0])), self._span(meta))
+
+    # -- states
+    def enum_type(self, c):
+        return ("enum", tuple(str(x) for x in c), None, None)
+
+    def bool_type(self, c):
+        return ("bool", (), None, None)
+
+    def interval(self, c):
+        return (float(c[0]), float(c[1]))
+
+    def number_type(self, c):
+        unit = next((x for x in c if isinstance(x, str) and not isinstance(x, tuple)), None)
+        rng = next((x for x in c if isinstance(x, tuple)), None)
+        return ("number", (), unit, rng)
+
+    @v_args(meta=True)
+    def state(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        kind, values, unit, rng = c[1]
+        default = c[2] if len(c) > 2 else None
+        return M.StateVar(name=str(c[0]), type=kind, values=values, unit=unit, range=rng,
+                          default=default, span=self._span(meta), provenance=prov)
+
+    # -- controls
+    def control_kind(self, c):
+        return ("kind", str(c[0]))
+
+    def positions(self, c):
+        return ("positions", tuple(str(x) for x in c))
+
+    def interval_unit(self, c):
+        return ("range", c[0], c[1] if len(c) > 1 else None)
+
+    def control_body(self, c):
+        return ("body", c)
+
+    def label(self, c):
+        return ("label", _unquote(str(c[0])))
+
+    def alias(self, c):
+        return ("aliases", tuple(_unquote(str(x)) for x in c))
+
+    def _pair_unit(self, c):
+        nums = [float(x) for x in c if isinstance(x, Token)]
+        unit = next((x for x in c if isinstance(x, str) and not isinstance(x, Token)), None)
+        return nums, unit
+
+    def at(self, c):
+        nums, unit = self._pair_unit(c)
+        return ("geom", {"at": (nums[0], nums[1]), "at_unit": unit})
+
+    def size(self, c):
+        nums, unit = self._pair_unit(c)
+        size = (nums[0], nums[1] if len(nums) > 1 else nums[0])
+        geom: dict[str, Any] = {"size": size, "size_unit": unit}
+        if len(nums) == 1:
+            geom["shape"] = "round"
+        return ("geom", geom)
+
+    def rotation(self, c):
+        nums, unit = self._pair_unit(c)
+        return ("geom", {"rotation": (nums[0], nums[1]), "rotation_unit": unit})
+
+    def shape(self, c):
+        return ("geom", {"shape": str(c[0])})
+
+    def color(self, c):
+        return ("geom", {"color": str(c[0])})
+
+    def stroke(self, c):
+        return ("geom", {"stroke": c[0]})
+
+    def travel(self, c):
+        return ("geom", {"travel": c[0]})
+
+    def force(self, c):
+        return ("geom", {"force": c[0]})
+
+    def bind(self, c):
+        return ("bind", str(c[0]))
+
+    def lit(self, c):
+        return ("lit", c[0])
+
+    def shows(self, c):
+        return ("shows", str(c[0]))
+
+    def readonly(self, c):
+        return ("readonly", True)
+
+    def default_pos(self, c):
+        return ("default", str(c[0]))
+
+    @v_args(meta=True)
+    def control(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        kw: dict[str, Any] = {"name": str(c[0])}
+        geom: dict[str, Any] = {}
+        explicit_shape = False
+        for part in c[1:]:
+            tag = part[0]
+            if tag == "kind":
+                kw["kind"] = part[1]
+            elif tag == "positions":
+                kw["positions"] = part[1]
+            elif tag == "range":
+                kw["range"], kw["unit"] = part[1], part[2]
+            elif tag == "body":
+                for attr in part[1]:
+                    if attr[0] == "geom":
+                        g = dict(attr[1])
+                        if "shape" in g and "size" not in g:
+                            explicit_shape = True
+                        elif explicit_shape:
+                            g.pop("shape", None)
+                        geom.update(g)
+                    else:
+                        kw[attr[0]] = attr[1]
+        return M.Control(geometry=M.Geometry(**geom), span=self._span(meta), provenance=prov,
+                         **kw)
+
+    # -- action model
+    @v_args(meta=True)
+    def requires(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        msg = _unquote(str(c[1])) if len(c) > 1 else None
+        return M.Requirement(condition=c[0], message=msg, span=self._span(meta), provenance=prov)
+
+    def effect_op(self, c):
+        return str(c[0])
+
+    @v_args(meta=True)
+    def effect(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        return M.Effect(var=str(c[0]), op=c[1], value=self._operand(c[2]),
+                        when=c[3] if len(c) > 3 else None, span=self._span(meta),
+                        provenance=prov)
+
+    @v_args(meta=True)
+    def action(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        return M.ActionRule(
+            pattern=c[0],
+            requires=tuple(x for x in c[1:] if isinstance(x, M.Requirement)),
+            effects=tuple(x for x in c[1:] if isinstance(x, M.Effect)),
+            span=self._span(meta), provenance=prov,
+        )
+
+    @v_args(meta=True)
+    def auto(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        return M.AutoTransition(name=str(c[0]), when=c[1], effects=tuple(c[2:]),
+                                span=self._span(meta), provenance=prov)
+
+    # -- modes, FSMs
+    @v_args(meta=True)
+    def mode(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        return M.Mode(name=str(c[0]), predicate=c[1], span=self._span(meta), provenance=prov)
+
+    def fsm_initial(self, c):
+        return ("initial", str(c[0]))
+
+    def auto_trigger(self, c):
+        return "auto"
+
+    @v_args(meta=True)
+    def transition(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        names = [str(x) for x in c if isinstance(x, Token)]
+        rest = [x for x in c if not isinstance(x, Token)]
+        trigger = rest[0]
+        guard = rest[1] if len(rest) > 1 else None
+        return M.FsmTransition(sources=tuple(names[:-1]), target=names[-1],
+                               trigger=None if trigger == "auto" else trigger, guard=guard,
+                               span=self._span(meta), provenance=prov)
+
+    @v_args(meta=True)
+    def fsm(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        initial = next((x[1] for x in c[1:] if isinstance(x, tuple)), None)
+        return M.Fsm(name=str(c[0]), initial=initial,
+                     transitions=tuple(x for x in c[1:] if isinstance(x, M.FsmTransition)),
+                     span=self._span(meta), provenance=prov)
+
+    # -- procedures
+    @v_args(meta=True)
+    def proc_pre(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        return ("pre", c[0], self._span(meta), prov)
+
+    @v_args(meta=True)
+    def proc_post(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        return ("post", c[0], self._span(meta), prov)
+
+    def step_when(self, c):
+        return ("when", c[0])
+
+    def step_pre(self, c):
+        return ("pre", c[0])
+
+    def step_post(self, c):
+        return ("post", c[0])
+
+    def branch_abort(self, c):
+        return M.Branch(kind="abort")
+
+    def branch_goto(self, c):
+        return M.Branch(kind="goto", step=int(c[0]))
+
+    def branch_run(self, c):
+        return M.Branch(kind="run", procedure=str(c[0]))
+
+    def step_guard(self, c):
+        return ("guard", M.Guard(condition=c[0], branch=c[1]))
+
+    def step_retry(self, c):
+        return ("retry", int(c[0]), c[1] if len(c) > 1 else None)
+
+    @v_args(meta=True)
+    def step(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        kw: dict[str, Any] = {"index": int(c[0]), "action": c[1]}
+        for clause in c[2:]:
+            if clause[0] == "retry":
+                kw["retry"], kw["retry_every"] = clause[1], clause[2]
+            else:
+                kw[clause[0]] = clause[1]
+        return M.ProcStep(span=self._span(meta), provenance=prov, **kw)
+
+    @v_args(meta=True)
+    def procedure(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        kw: dict[str, Any] = {"name": str(c[0]), "title": _unquote(str(c[1]))}
+        steps = []
+        for part in c[2:]:
+            if isinstance(part, M.ProcStep):
+                steps.append(part)
+            else:
+                tag, e, span, p = part
+                kw[tag], kw[f"{tag}_span"], kw[f"{tag}_provenance"] = e, span, p
+        return M.Procedure(steps=tuple(steps), span=self._span(meta), provenance=prov, **kw)
+
+    # -- S, P, G
+    @v_args(meta=True)
+    def safety(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        return M.SafetyClause(name=str(c[0]), trigger=c[1], forbid=tuple(c[2:]),
+                              span=self._span(meta), provenance=prov)
+
+    def param_nominal(self, c):
+        return ("nominal", c[0])
+
+    def param_tolerance(self, c):
+        return ("tolerance", c[0])
+
+    def param_for(self, c):
+        return ("applies_to", str(c[0]))
+
+    def param_cue(self, c):
+        return ("cue", _unquote(str(c[0])))
+
+    @v_args(meta=True)
+    def parameter(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        kw: dict[str, Any] = {"name": str(c[0]), "interval": c[1]}
+        for part in c[2:]:
+            if isinstance(part, tuple):
+                kw[part[0]] = part[1]
+            else:
+                kw["unit"] = part
+        return M.Parameter(span=self._span(meta), provenance=prov, **kw)
+
+    @v_args(meta=True)
+    def relation(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        return M.Relation(source=str(c[0]), relation=str(c[1]), target=str(c[2]),
+                          span=self._span(meta), provenance=prov)
+
+    # -- rules: each template's formula is built here, as a tree, next to its arguments
+    def _rule(self, meta, c, template, args, formula):
+        c, prov = self._split(list(c), M.Provenance)
+        return M.Rule(name=str(c[0]), template=template, formula=formula, args=tuple(args),
+                      span=self._span(meta), provenance=prov)
+
+    @v_args(meta=True)
+    def rule_ltl(self, meta, c):
+        return self._rule(meta, c, "ltl", (), c[1])
+
+    def _template(self, meta, c, template, args):
+        formula = L.template_formula(template, args, self._lspan(meta))
+        return self._rule(meta, c, template, args, formula)
+
+    @v_args(meta=True)
+    def rule_invariant(self, meta, c):
+        return self._template(meta, c, "invariant", (c[1],))
+
+    @v_args(meta=True)
+    def rule_forbid(self, meta, c):
+        return self._template(meta, c, "forbid", (c[1], c[2]))
+
+    @v_args(meta=True)
+    def rule_precedence(self, meta, c):
+        return self._template(meta, c, "precedence", (c[1], c[2]))
+
+    @v_args(meta=True)
+    def rule_response(self, meta, c):
+        return self._template(meta, c, "response", (c[1], c[2]))
+
+    @v_args(meta=True)
+    def rule_absence(self, meta, c):
+        return self._template(meta, c, "absence", (c[1], c[2]))
+
+    # -- LTLf: the operators over the atoms of conditions
+    def _lspan(self, meta) -> L.Span | None:
+        return L.Span.of(self._span(meta))
+
+    @v_args(meta=True)
+    def ltl_atom(self, meta, c):
+        return L.Atom.of(c[0], self._lspan(meta))
+
+    @v_args(meta=True)
+    def ltl_name(self, meta, c):
+        return L.Atom.of(X.Ref(name=str(c[0]), span=self._span(meta)), self._lspan(meta))
+
+    @v_args(meta=True)
+    def ltl_group(self, meta, c):
+        """The inner node, its span widened to the parentheses (what a caret should cover)."""
+        node = dataclasses.replace(c[0], span=self._lspan(meta))
+        hash(node)
+        return node
+
+    # -- tests
+    def assignment(self, c):
+        return (str(c[0]), c[1])
+
+    def given(self, c):
+        return ("given", dict(c))
+
+    def test_steps(self, c):
+        return ("steps", tuple(c))
+
+    def test_run(self, c):
+        return ("run", str(c[0]))
+
+    @v_args(meta=True)
+    def expected_violation(self, meta, c):
+        return M.ExpectedViolation(rule=str(c[0]), step=int(c[1]), span=self._span(meta))
+
+    def expect_accepted(self, c):
+        return ("expect", "accepted", ())
+
+    def expect_rejected(self, c):
+        return ("expect", "rejected", tuple(c))
+
+    @v_args(meta=True)
+    def test(self, meta, c):
+        kw: dict[str, Any] = {"name": str(c[0])}
+        for part in c[1:]:
+            if part[0] == "expect":
+                kw["expect"], kw["expected"] = part[1], part[2]
+            else:
+                kw[part[0]] = part[1]
+        return M.SpecTest(span=self._span(meta), **kw)
+
+    # -- device and file
+    @v_args(meta=True)
+    def device(self, meta, c):
+        return DeviceBlock(name=str(c[0]), span=self._span(meta), items=list(c[1:]))
+
+    def start(self, c):
+        return list(c)
+
+    def __default__(self, data, children, meta):
+        """The LTLf constants and operators: one node type per alias (`ltl_until` → Until)."""
+        op = _OPERATORS.get(str(data))
+        if op is None:
+            return super().__default__(data, children, meta)
+        node = op(*children, span=self._lspan(meta))
+        hash(node)  # children first, so hashing a deep formula later never recurses deeply
+        return node
+
+
+_OPERATORS: dict[str, type] = {
+    "ltl_top": L.Top, "ltl_bottom": L.Bottom,
+    "ltl_not": L.Not, "ltl_next": L.Next, "ltl_weak_next": L.WeakNext,
+    "ltl_eventually": L.Eventually, "ltl_always": L.Always, "ltl_yesterday": L.Yesterday,
+    "ltl_once": L.Once, "ltl_historically": L.Historically, "ltl_until": L.Until,
+    "ltl_release": L.Release, "ltl_weak_until": L.WeakUntil, "ltl_since": L.Since,
+    "ltl_and": L.And, "ltl_or": L.Or, "ltl_implies": L.Implies, "ltl_iff": L.Iff,
+}
