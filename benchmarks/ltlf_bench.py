@@ -185,14 +185,15 @@ def bench_families(quick: bool, use_flloat: bool, flloat_budget: int) -> list[di
     return rows
 
 
-def bench_rule_sets(formula_lists: Sequence[Sequence[str]], *, use_flloat: bool = False,
-                    flloat_budget: int = 10, name: str = "rule set") -> list[dict[str, Any]]:
-    """Benchmark sets of rules (formula texts), e.g. a device spec's: each set as one
+def bench_rule_sets(formula_lists: Sequence[Sequence[str | Formula]], *,
+                    use_flloat: bool = False, flloat_budget: int = 10,
+                    name: str = "rule set") -> list[dict[str, Any]]:
+    """Benchmark sets of rules (formulas or their texts), e.g. a device spec's: each set as one
     conjunction (against MONA when it is future-only), plus `separate_s`, the time to compile
     its rules one by one (what the checker does)."""
     rows = []
     for k, rules in enumerate(formula_lists):
-        fs = [parse_formula(r) for r in rules]
+        fs = [r if isinstance(r, Formula) else parse_formula(r) for r in rules]
         dfa_mod._compile.cache_clear()
         t = time.perf_counter()
         for f in fs:
@@ -223,11 +224,11 @@ def bench_devices(specs: Path, *, use_flloat: bool = False,
     rows = []
     loaded = load_spec(sorted(specs.glob("*.maco")))
     for d in loaded.spec.devices:
-        texts = [r.formula for r in d.rules]
-        future = [t for t in texts if not has_past(parse_formula(t))]
+        formulas = [r.formula for r in d.rules]
+        future = [f for f in formulas if not has_past(f)]
         sets = [(f"spec {d.name} future", future)]
-        if len(future) < len(texts):
-            sets.append((f"spec {d.name} all", texts))
+        if len(future) < len(formulas):
+            sets.append((f"spec {d.name} all", formulas))
         for name, rules in sets:
             if rules:
                 rows += bench_rule_sets([rules], use_flloat=use_flloat,

@@ -52,7 +52,7 @@ SOURCES = sorted(PKG.rglob("*.py"))
 
 # Still importing lark outside grammar/ (to be removed as they stop): strict, so each entry
 # fails the suite once its module is fixed.
-PENDING_LARK = {"compiler/fmt/printer.py"}
+PENDING_LARK: set[str] = set()
 PENDING_REFERENCE: set[str] = set()
 
 

@@ -54,9 +54,30 @@ class ParsedFile:
     blocks: list[DeviceBlock]
     diagnostics: list[Diagnostic]
     comments: list[Comment]
-    # The lark tree the blocks were built from (None after a syntax error): `fmt` reads the
+    # Where the devices' items and clauses were (empty after a syntax error): `fmt` reads the
     # positions of clauses the IR keeps no span for (control attributes, test clauses).
-    tree: Tree | None = field(default=None, repr=False, compare=False)
+    outline: tuple[Outline, ...] = field(default=(), repr=False, compare=False)
+
+
+@dataclass(frozen=True)
+class Outline:
+    """One node of the parse tree without its tokens: the clause's rule name and position."""
+
+    rule: str
+    span: tuple[int, int, int, int] | None
+    children: tuple[Outline, ...] = ()
+
+
+#: Devices, items, clauses, attributes: as deep as `fmt` looks.
+_OUTLINE_DEPTH = 4
+
+
+def _outline(tree: Tree, depth: int = _OUTLINE_DEPTH) -> Outline:
+    m = tree.meta
+    span = None if getattr(m, "empty", True) else (m.line, m.column, m.end_line, m.end_column)
+    kids = tuple(_outline(c, depth - 1) for c in tree.children
+                 if isinstance(c, Tree)) if depth > 1 else ()
+    return Outline(str(tree.data), span, kids)
 
 
 # ------------------------------------------------------------------ syntax errors
@@ -228,7 +249,8 @@ def parse_source(text: str, file: str) -> ParsedFile:
         cause = getattr(e, "orig_exc", e)
         diags.append(Diagnostic(file, 1, 1, 1, 2, "error", "E001", f"cannot build IR: {cause}"))
         return ParsedFile(file, text, [], diags, comments)
-    return ParsedFile(file, text, blocks, diags, comments, tree)
+    devices = tuple(_outline(c) for c in tree.children if isinstance(c, Tree))
+    return ParsedFile(file, text, blocks, diags, comments, devices)
 
 
 def _blank_statement(text: str, line: int) -> str:

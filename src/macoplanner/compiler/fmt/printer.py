@@ -2,9 +2,10 @@
 
 Everything is printed from the IR (which proves the IR keeps everything a spec says);
 expressions and numbers go through `ir_schema.expr` (`to_text`, `fmt_number`), the one
-renderer of the expression language. The parse tree is consulted only for *where* the clauses
-the IR keeps no span for were (control attributes, test clauses, `initial`, `title`), so their
-comments and blank lines can be put back. The author's item order is kept; layout is not.
+renderer of the expression language, and formulas through `ir_schema.ltlf.to_text`. The
+parser's outline is consulted only for *where* the clauses the IR keeps no span for were
+(control attributes, test clauses, `initial`, `title`), so their comments and blank lines can
+be put back. The author's item order is kept; layout is not.
 """
 
 from __future__ import annotations
@@ -12,11 +13,9 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from typing import Any
 
-from lark import Tree
-
 from macoplanner.compiler.fmt.doc import Node, Range, attach, render
 from macoplanner.grammar.build import DeviceBlock
-from macoplanner.grammar.parser import ParsedFile
+from macoplanner.grammar.parser import Outline, ParsedFile
 from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema.span import Span
@@ -77,24 +76,21 @@ def _span_rng(span: Span | None) -> Range | None:
     return Range(span.line, span.column, span.end_line, span.end_column) if span else None
 
 
-def _tree_rng(tree: Any) -> Range | None:
-    meta = getattr(tree, "meta", None)
-    if meta is None or getattr(meta, "empty", True):
-        return None
-    return Range(meta.line, meta.column, meta.end_line, meta.end_column)
+def _tree_rng(tree: Outline | None) -> Range | None:
+    return Range(*tree.span) if tree is not None and tree.span is not None else None
 
 
-def _subtrees(tree: Tree | None, *names: str) -> dict[str, Range | None]:
+def _subtrees(tree: Outline | None, *names: str) -> dict[str, Range | None]:
     """Ranges of the named clauses among a tree's children (the first occurrence wins for
     `fsm_initial`, as in the IR; the last for everything else)."""
     found: dict[str, Range | None] = {}
     if tree is None:
         return found
     for ch in tree.children:
-        if isinstance(ch, Tree) and ch.data in names:
-            if ch.data == "fsm_initial" and ch.data in found:
+        if ch.rule in names:
+            if ch.rule == "fsm_initial" and ch.rule in found:
                 continue
-            found[ch.data] = _tree_rng(ch)
+            found[ch.rule] = _tree_rng(ch)
     return found
 
 
@@ -172,7 +168,7 @@ def _control_attrs(c: M.Control) -> list[tuple[str, str]]:
     return attrs
 
 
-def _control(c: M.Control, tree: Tree | None) -> Node:
+def _control(c: M.Control, tree: Outline | None) -> Node:
     head = f"control {c.name}: {c.kind}"
     if c.positions:
         head += " {" + ", ".join(c.positions) + "}"
@@ -181,8 +177,8 @@ def _control(c: M.Control, tree: Tree | None) -> Node:
     attrs = _control_attrs(c)
     if not attrs:
         return _leaf(head + prov_text(c.provenance), c.span)
-    body_tree = next((ch for ch in tree.children
-                      if isinstance(ch, Tree) and ch.data == "control_body"), None) if tree else None
+    body_tree = next((ch for ch in tree.children if ch.rule == "control_body"),
+                     None) if tree else None
     where = _subtrees(body_tree, *(name for name, _ in attrs))
     body = [_leaf(text, rng=where.get(name)) for name, text in attrs]
     return Node(head, body, prov_text(c.provenance), _span_rng(c.span), compact=True)
@@ -221,7 +217,7 @@ def _transition(t: M.FsmTransition) -> Node:
     return _leaf(text + prov_text(t.provenance), t.span)
 
 
-def _fsm(f: M.Fsm, tree: Tree | None) -> Node:
+def _fsm(f: M.Fsm, tree: Outline | None) -> Node:
     body = [_transition(t) for t in f.transitions]
     if f.initial is not None:
         body.insert(0, _leaf(f"initial {f.initial}",
@@ -306,7 +302,7 @@ def _rule(r: M.Rule) -> str:
     return f"rule {r.name}{body}{prov_text(r.provenance)}"
 
 
-def _test(t: M.SpecTest, tree: Tree | None) -> Node:
+def _test(t: M.SpecTest, tree: Outline | None) -> Node:
     where = _subtrees(tree, "given", "test_steps", "test_run", "expect_accepted",
                       "expect_rejected")
     body: list[Node] = []
@@ -327,7 +323,7 @@ def _test(t: M.SpecTest, tree: Tree | None) -> Node:
     return Node(f"test {t.name}", body, rng=_span_rng(t.span))
 
 
-def item_node(item: Any, tree: Tree | None = None) -> Node:
+def item_node(item: Any, tree: Outline | None = None) -> Node:
     """One device item (an IR item, or a parsed `title`/`include` marker) as a layout node;
     `tree` is its parse tree, when it comes from source."""
     rng = _tree_rng(tree)
@@ -361,8 +357,8 @@ def _finish(lines: Sequence[str]) -> str:
     return "\n".join(lines) + "\n" if lines else ""
 
 
-def _block_node(block: DeviceBlock, tree: Tree | None) -> Node:
-    item_trees: Iterable[Tree | None] = tree.children[1:] if tree is not None else ()
+def _block_node(block: DeviceBlock, tree: Outline | None) -> Node:
+    item_trees: Iterable[Outline | None] = tree.children if tree is not None else ()
     trees = list(item_trees) + [None] * len(block.items)
     body = [item_node(item, t) for item, t in zip(block.items, trees, strict=False)]
     return Node(f"device {block.name}", body, rng=_span_rng(block.span))
@@ -373,7 +369,7 @@ def format_parsed(pf: ParsedFile) -> str:
     comments and (single) blank lines put back."""
     if pf.diagnostics:
         raise ValueError(f"{pf.file} has syntax errors; it cannot be formatted")
-    device_trees: list[Tree | None] = list(pf.tree.children) if pf.tree is not None else []
+    device_trees: list[Outline | None] = list(pf.outline)
     device_trees += [None] * len(pf.blocks)
     nodes = [_block_node(b, t) for b, t in zip(pf.blocks, device_trees, strict=False)]
     tail = attach(nodes, pf.comments, pf.text)
