@@ -9,7 +9,7 @@ import pytest
 
 from bench_support import load_benchmark
 from macoplanner.compiler.ltlf import mona
-from macoplanner.compiler.ltlf.parser import parse_formula
+from macoplanner.grammar.ltlf import parse_formula
 
 ROOT = Path(__file__).resolve().parent.parent
 pytest.importorskip("ltlf2dfa", reason="ltlf2dfa (extra `ltl-ref`) is not installed")

@@ -16,9 +16,9 @@ from hypothesis import strategies as st
 
 from bench_support import load_benchmark
 from macoplanner.compiler.ltlf.dfa import DFA, compile_dfa
-from macoplanner.compiler.ltlf.parser import parse_formula
 from macoplanner.compiler.ltlf.reference import holds
 from macoplanner.compiler.ltlf.translate import translate
+from macoplanner.grammar.ltlf import parse_formula
 
 TOP = 64
 until = load_benchmark("ltlf_bench").until

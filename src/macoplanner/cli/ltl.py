@@ -72,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _formula(text: str, origin: str = "<formula>") -> Any:
-    from macoplanner.compiler.ltlf.parser import LtlfSyntaxError, parse_formula
+    from macoplanner.grammar.ltlf import LtlfSyntaxError, parse_formula
 
     try:
         return parse_formula(text)

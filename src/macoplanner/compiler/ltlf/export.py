@@ -11,9 +11,10 @@ import json
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from macoplanner.compiler.ltlf import ast, bdd_backend
+from macoplanner.compiler.ltlf import bdd_backend
 from macoplanner.compiler.ltlf.bdd_backend import Function
 from macoplanner.compiler.ltlf.dfa import DFA
+from macoplanner.ir_schema import ltlf as ast
 
 Cube = tuple[tuple[str, bool], ...]
 
