@@ -1,5 +1,5 @@
 """The check path stays light: registering the verbs imports nothing, and a warm `check`
-imports neither pint, z3, networkx, dd nor lark (DESIGN.md §3: heavy imports are lazy)."""
+imports neither pint, z3, networkx, dd nor lark (heavy imports are lazy: docs/design.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The paper's examples against the shipped device specs in specs/ (DESIGN.md §6 rule ids)."""
+"""The paper's examples against the shipped device specs in specs/ (the paper's rule ids)."""
 
 from __future__ import annotations
 

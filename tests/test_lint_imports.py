@@ -1,4 +1,4 @@
-"""`lint` stays light (DESIGN.md §3): it never imports torch, mujoco or open3d, and the clean
+"""`lint` stays light (docs/design.md): it never imports torch, mujoco or open3d, and the clean
 example (enum-only modes) needs no z3."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""LTLf concrete syntax (DESIGN.md §5): precedence, atoms, spans, errors, round trips."""
+"""LTLf concrete syntax (docs/spec-language.md): precedence, atoms, spans, errors, round trips."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""All checks of one plan, merged into one verdict (DESIGN.md §5 report).
+"""All checks of one plan, merged into one verdict (the check report of docs/formats.md).
 
 rollout (preconditions, safety clauses, verify steps, parameters) → Safety-FSM replay →
 LTLf rules through their DFAs. A plan is accepted only if it was rolled out to its end and no

@@ -30,7 +30,7 @@ _TABLE: list[tuple[str, str, str, str, str]] = [
      "`include \"x.maco\"` pulls device blocks of the same device from another file. The "
      "included file must exist and declare the same device."),
     ("E004", "bad-formula", "error", "an LTLf formula does not parse",
-     "The formula of `rule ID = ...` must follow the LTLf syntax of DESIGN.md §5: operators "
+     "The formula of `rule ID = ...` must follow the LTLf syntax of docs/spec-language.md: operators "
      "! & | -> <-> X WX F G U R W Y O H S, atoms that are comparisons, names or action "
      "patterns."),
     ("E010", "undefined-name", "error", "a name is used but never declared",

@@ -2,7 +2,7 @@
 
 Conditions (preconditions, guards, mode predicates, LED logic, verify steps, rule templates)
 are propositional formulas over comparisons, booleans, mode names and action patterns, with
-the operators of LTLf (DESIGN.md §5). `to_text` is the canonical concrete syntax: `fmt` prints
+the operators of LTLf (docs/spec-language.md). `to_text` is the canonical concrete syntax: `fmt` prints
 it, rule templates turn it into LTLf atoms, and messages quote it, so there is one rendering.
 """
 

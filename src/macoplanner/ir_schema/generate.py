@@ -1,4 +1,4 @@
-"""Write the JSON Schemas of the IR and of the outside documents (DESIGN.md §5).
+"""Write the JSON Schemas of the IR and of the outside documents (docs/formats.md).
 
 `python -m macoplanner.ir_schema.generate` rewrites `ir_schema/schemas/*.json` from the
 pydantic models; `--check` only compares and exits 1 when a committed schema is stale, so CI

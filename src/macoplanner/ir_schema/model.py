@@ -1,6 +1,6 @@
 """The typed IR: I = (T, S, P, G) plus states, controls, the action model, modes and FSMs.
 
-The IR is the hub of the system (DESIGN.md §2): the checker, the PDDL exporter, retrieval and
+The IR is the hub of the system (docs/design.md): the checker, the PDDL exporter, retrieval and
 the simulator read it, none reads spec text. Every item keeps the span it was parsed from
 (`span`) and its manual provenance ℓ(i) (`provenance`).
 """

@@ -1,4 +1,4 @@
-"""The outside documents of DESIGN.md §5: plan.json, task.json, state documents, check reports.
+"""The outside documents (docs/formats.md): plan.json, task.json, state documents, check reports.
 
 These models are strict (`extra="forbid"`): an unknown key is a schema error (exit 2), never
 silently ignored. Names inside them (devices, controls, state variables) are resolved against

@@ -247,7 +247,7 @@ def describe(ex: Any, names: list[str], actions: list[Action]) -> list[str]:
 
 def plan_json(handle: DeviceHandle, initial_state: dict[str, Any],
               actions: list[Action]) -> dict[str, Any]:
-    """Normalized actions → plan.json (DESIGN.md §5), validated against the schema."""
+    """Normalized actions → plan.json (docs/formats.md), validated against the schema."""
     sym = handle.linked.cd.symbols
     steps: list[dict[str, Any]] = []
     for a in actions:

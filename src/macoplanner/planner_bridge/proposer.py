@@ -2,7 +2,7 @@
 
 A proposer — an LLM, a procedure instantiator, Fast Downward, a script — only *proposes*:
 every plan it returns is verified by the checker before anything moves, and the verifier's
-violations come back as `feedback` for a repair (DESIGN.md §1, §4). Proposers therefore need no
+violations come back as `feedback` for a repair (docs/design.md). Proposers therefore need no
 knowledge of the rules' semantics; they are judged only by the checker's verdict.
 """
 

@@ -12,7 +12,7 @@ from macoplanner.compiler.lint.types import Types, VType
 from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import model as M
 
-# Violation kinds a test may expect without naming an item (DESIGN.md §5, check report).
+# Violation kinds a test may expect without naming an item (the check report, docs/formats.md).
 LITERAL_EXPECTATIONS = ("precondition", "verify", "parameter")
 
 

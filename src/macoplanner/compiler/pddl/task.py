@@ -1,4 +1,4 @@
-"""task.json (DESIGN.md §5): reading, validation, and resolution against a compiled device.
+"""task.json (docs/formats.md): reading, validation, and resolution against a compiled device.
 
 A task is a device, a partial initial state (the rest takes the spec's defaults, through the
 checker's Abs()) and a goal: a map `variable: value` (a conjunction) or a condition in the

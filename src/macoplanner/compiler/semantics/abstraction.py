@@ -1,7 +1,7 @@
 """Abs(): a plan's `initial_state`, a flat state document or a device-memory document → x0.
 
 x0 starts from the spec's defaults (implicit control states included); a flat map overrides
-them by state variable or control name. A device-memory document (DESIGN.md §5) contributes
+them by state variable or control name. A device-memory document (docs/formats.md) contributes
 its `control_states` and `parameters` slots (keyed by control, state variable or parameter
 name) and its `mode`. A slot becomes *unknown* — never a guess — when its reading is stale
 (older than `STALE_AFTER_S` relative to `now`, per slot or for the whole document), when its

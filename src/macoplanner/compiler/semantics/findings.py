@@ -2,7 +2,7 @@
 
 Kept as light slotted records (no pydantic) because the verifier runs thousands of plans per
 second; `verify.to_report` turns them into `ir_schema.plan.Violation`s. Each rule reports
-once, at its earliest step (DESIGN.md §5): the checks walk the plan forward, so the first
+once, at its earliest step (docs/checker.md): the checks walk the plan forward, so the first
 finding of a (kind, rule) pair is the earliest and later ones are dropped.
 """
 

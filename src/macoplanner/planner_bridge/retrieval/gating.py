@@ -1,4 +1,4 @@
-"""Evidence-availability gating (paper §3.2.2, fixed settings of DESIGN.md §4).
+"""Evidence-availability gating (paper §3.2.2, the paper's fixed settings).
 
 Score(e, q, m) = α·Sim(e, q) + (1 − α)·App(e, m), α = 0.70; an item passes when no hard
 predicate is contradicted (the veto comes first and cannot be compensated) and its best score
