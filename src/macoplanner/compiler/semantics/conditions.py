@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,13 +41,8 @@ Term = tuple[Any, ...]
 TRUE: LCond = ("const", True)
 FALSE: LCond = ("const", False)
 NO_ACTION: tuple[int, Any, Any] = (0, None, None)
+CondFn = Callable[[list[Any], tuple[Any, ...]], Any]
 
-_OPS: dict[str, Callable[[Any, Any], bool]] = {
-    "==": operator.eq, "!=": operator.ne, "<": operator.lt, "<=": operator.le,
-    ">": operator.gt, ">=": operator.ge,
-}
-_FLIP = {"==": "==", "!=": "!=", "<": ">", "<=": ">=", ">": "<", ">=": "<="}
-ORDERING = frozenset({"<", "<=", ">", ">="})
 
 
 class LowerError(Exception):
@@ -150,7 +145,7 @@ class Lowerer:
         if ls is None and rs is None:  # a mode compared with true/false
             ls, rs = self._mode_subject(left), self._mode_subject(right)
         if ls is None and rs is not None:
-            left, right, ls, op = right, left, rs, _FLIP[op]
+            left, right, ls, op = right, left, rs, FLIP[op]
         if ls is None:
             return self._fold(left, op, right, e.span)
         term, vt = ls
@@ -294,9 +289,9 @@ class Lowerer:
         lq, rq = self._quantity(left), self._quantity(right)
         if lq is not None and rq is not None:
             r = self._to_unit(rq[0], rq[1], lq[1], span)
-            return TRUE if _OPS[op](lq[0], r) else FALSE
+            return TRUE if CMP[op](lq[0], r) else FALSE
         if isinstance(left, X.BoolLit) and isinstance(right, X.BoolLit) and op in ("==", "!="):
-            return TRUE if _OPS[op](left.value, right.value) else FALSE
+            return TRUE if CMP[op](left.value, right.value) else FALSE
         for o in (left, right):
             if isinstance(o, X.Ref) and o.name not in self.sym.values:
                 raise self._undefined(o.name, span)
@@ -456,22 +451,68 @@ def pattern_refs(c: LCond) -> frozenset[int]:
     return frozenset(out)
 
 
-# ------------------------------------------------------------------ evaluator 1: Python
+# ------------------------------------------------------------------ the logic, once
+# Every evaluator of lowered trees is produced from these two tables: the comparison
+# operators (their Python symbol and function) and the connectives of Kleene's strong
+# three-valued logic (None = unknown), each with the Python keyword that is its restriction to
+# known values. `eval3` interprets a tree with them; `python_source` generates two-valued code
+# with the keywords, `kleene_source` three-valued code that calls the same functions.
+
+CMP: dict[str, Callable[[Any, Any], bool]] = {
+    "==": operator.eq, "!=": operator.ne, "<": operator.lt, "<=": operator.le,
+    ">": operator.gt, ">=": operator.ge,
+}
+#: the mirror of each comparison: `a op b` is `b FLIP[op] a`
+FLIP = {"==": "==", "!=": "!=", "<": ">", "<=": ">=", ">": "<", ">=": "<="}
+ORDERING = frozenset({"<", "<=", ">", ">="})
+
+
+def not3(v: bool | None) -> bool | None:
+    return None if v is None else not v
+
+
+def and3(*vs: bool | None) -> bool | None:
+    """False if any conjunct is false, else unknown if any is unknown."""
+    if False in vs:
+        return False
+    return None if None in vs else True
+
+
+def or3(*vs: bool | None) -> bool | None:
+    """True if any disjunct is true, else unknown if any is unknown."""
+    if True in vs:
+        return True
+    return None if None in vs else False
+
+
+#: connective → (its Kleene function, the Python keyword of its two-valued restriction)
+CONNECTIVES: dict[str, tuple[Callable[..., bool | None], str]] = {
+    "not": (not3, "not"), "and": (and3, "and"), "or": (or3, "or"),
+}
+_NAMESPACE: dict[str, Any] = {"__builtins__": {"float": float}, "U": UNKNOWN,
+                              **{f"{tag}3": fn for tag, (fn, _) in CONNECTIVES.items()}}
+
+
+# ------------------------------------------------------------------ generated code
 
 
 def _const_src(v: Any) -> str:
-    if isinstance(v, float):
-        if math.isinf(v):
-            return "float('inf')" if v > 0 else "-float('inf')"
-        return repr(v)
+    if isinstance(v, float) and math.isinf(v):
+        return "float('inf')" if v > 0 else "-float('inf')"
     return repr(v)
 
 
+def _read(t: Term) -> str | None:
+    """The state or action value a term reads (None for a constant)."""
+    if t[0] == "const":
+        return None
+    return f"s[{t[1]}]" if t[0] == "slot" else f"A[{t[1]}]"
+
+
 def term_source(t: Term) -> str:
-    tag = t[0]
-    if tag == "const":
+    base = _read(t)
+    if base is None:
         return _const_src(t[1])
-    base = f"s[{t[1]}]" if tag == "slot" else f"A[{t[1]}]"
     aff = t[2]
     if aff is None or aff == (1.0, 0.0):
         return base
@@ -481,31 +522,70 @@ def term_source(t: Term) -> str:
     return f"({base} * {_const_src(scale)} + {_const_src(offset)})"
 
 
-def python_source(c: LCond) -> str:
-    """A Python expression over `s` (state list) and `A` (action context) that is True or
-    False exactly where `eval3` is, on states without unknown values."""
+def _source(c: LCond, three: bool) -> str:
     tag = c[0]
     if tag == "const":
         return "True" if c[1] else "False"
     if tag == "truth":
-        return f"(s[{c[1]}] is True)"
+        known = f"(s[{c[1]}] is True)"
+        return f"(None if s[{c[1]}] is U else {known})" if three else known
     if tag == "pat":
         return f"((A[0] & {1 << c[1]}) != 0)"
     if tag == "cmp":
-        return f"({term_source(c[2])} {c[1]} {term_source(c[3])})"
+        known = f"({term_source(c[2])} {c[1]} {term_source(c[3])})"
+        reads = [r for r in (_read(c[2]), _read(c[3])) if r is not None]
+        if three and reads:
+            return f"(None if {' or '.join(f'{r} is U' for r in reads)} else {known})"
+        return known
+    fn, keyword = CONNECTIVES[tag]
+    args = [_source(x, three) for x in ((c[1],) if tag == "not" else c[1])]
+    if three:
+        return f"{tag}3({', '.join(args)})"
     if tag == "not":
-        return f"(not {python_source(c[1])})"
-    joiner = " and " if tag == "and" else " or "
-    return "(" + joiner.join(python_source(x) for x in c[1]) + ")"
+        return f"(not {args[0]})"
+    return "(" + f" {keyword} ".join(args) + ")"
 
 
-def compile_function(c: LCond) -> Callable[[list[Any], tuple[Any, ...]], bool]:
-    """One lowered condition as a Python function (for conditions met at check time)."""
-    code = f"lambda s, A: {python_source(c)}"
-    return eval(compile(code, "<condition>", "eval"), {"__builtins__": {"float": float}})
+def python_source(c: LCond) -> str:
+    """A Python expression over `s` (state list) and `A` (action context) that is True or
+    False exactly where `eval3` is, on states without unknown values."""
+    return _source(c, False)
 
 
-# ------------------------------------------------------------------ evaluator 2: Kleene
+def kleene_source(c: LCond) -> str:
+    """`python_source` in three-valued logic: None where the value depends on an unknown."""
+    return _source(c, True)
+
+
+def kleene_term_source(t: Term) -> str:
+    r = _read(t)
+    return term_source(t) if r is None else f"(U if {r} is U else {term_source(t)})"
+
+
+def function_sources(conds: Sequence[LCond], terms: Sequence[Term], three: bool) -> list[str]:
+    """`def c{i}(s, A)` for each condition and `def v{i}(s, A)` for each effect value."""
+    tsrc = kleene_term_source if three else term_source
+    return ([f"def c{i}(s, A):\n    return {_source(c, three)}" for i, c in enumerate(conds)]
+            + [f"def v{i}(s, A):\n    return {tsrc(t)}" for i, t in enumerate(terms)])
+
+
+def compile_function(c: LCond, three: bool = False) -> CondFn:
+    """One lowered condition as a Python function (two- or three-valued)."""
+    return compile_functions([c], [], three)[0][0]
+
+
+def compile_functions(conds: Sequence[LCond], terms: Sequence[Term], three: bool
+                      ) -> tuple[list[CondFn], list[CondFn]]:
+    """Conditions and effect values as Python functions, generated as one module (one
+    `compile` for a whole device): two-valued, or three-valued where UNKNOWN propagates."""
+    ns = dict(_NAMESPACE)
+    source = "\n".join(function_sources(conds, terms, three)) + "\n"
+    exec(compile(source, "<conditions>", "exec"), ns)
+    return ([ns[f"c{i}"] for i in range(len(conds))],
+            [ns[f"v{i}"] for i in range(len(terms))])
+
+
+# ------------------------------------------------------------------ the interpreter
 
 
 def term3(t: Term, s: list[Any], A: tuple[Any, ...]) -> Any:
@@ -522,7 +602,9 @@ def term3(t: Term, s: list[Any], A: tuple[Any, ...]) -> Any:
 
 
 def eval3(c: LCond, s: list[Any], A: tuple[Any, ...] = NO_ACTION) -> bool | None:
-    """Kleene's strong three-valued logic: None = depends on an unknown value."""
+    """Kleene's strong three-valued logic: None = depends on an unknown value. The
+    interpreter for conditions met once (goals, verify steps, explorations): the connectives
+    short-circuit as their functions in `CONNECTIVES` define."""
     tag = c[0]
     if tag == "const":
         return c[1]
@@ -535,24 +617,15 @@ def eval3(c: LCond, s: list[Any], A: tuple[Any, ...] = NO_ACTION) -> bool | None
         left, right = term3(c[2], s, A), term3(c[3], s, A)
         if left is UNKNOWN or right is UNKNOWN:
             return None
-        return _OPS[c[1]](left, right)
+        return CMP[c[1]](left, right)
     if tag == "not":
-        v = eval3(c[1], s, A)
-        return None if v is None else not v
-    if tag == "and":
-        result: bool | None = True
-        for x in c[1]:
-            v = eval3(x, s, A)
-            if v is False:
-                return False
-            if v is None:
-                result = None
-        return result
-    result = False
+        return not3(eval3(c[1], s, A))
+    stop = tag == "or"  # the value that decides the connective on its own
+    result: bool | None = not stop
     for x in c[1]:
         v = eval3(x, s, A)
-        if v is True:
-            return True
+        if v is stop:
+            return stop
         if v is None:
             result = None
     return result

@@ -2,12 +2,14 @@
 
 `source(name, effects, limited)` writes a function `name(s, A, base, hits)` that evaluates
 every effect's `when` and value on `s` and writes the results over `base` (copy-on-write,
-returning `base` itself when no value changes) — the semantics of `rollout.effects2`; the
-slots in `limited` (those with a parameter or range limit) that an applying effect writes are
-appended to `hits`, so the caller checks exactly the values effects2 would check. It applies only when
-every variable is written by at most one effect; otherwise (two `=` on one variable, `=`
-with `+=`, several `+=`) it returns None and the rollout uses the general `effects2`, which
-also reports the conflicts. Effects are given as (slot, op, value term, lowered `when`).
+returning `base` itself when no value changes) — the semantics of `rollout.effects` in
+two-valued logic, written with the code generator of `conditions` (`python_source`,
+`term_source`), so conditions and values mean here what they mean everywhere. The slots in
+`limited` (those with a parameter or range limit) that an applying effect writes are appended
+to `hits`, so the caller checks exactly the values `rollout.effects` would check. It applies
+only when every variable is written by at most one effect; otherwise (two `=` on one
+variable, `=` with `+=`, several `+=`) it returns None and the rollout uses `rollout.effects`,
+which also reports the conflicts. Effects are given as (slot, op, value term, lowered `when`).
 """
 
 from __future__ import annotations

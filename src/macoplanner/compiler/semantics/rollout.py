@@ -40,7 +40,6 @@ from macoplanner.compiler.semantics.patterns import Action
 from macoplanner.compiler.semantics.values import UNKNOWN, value_text
 
 MAX_AUTO_FIRINGS = 100
-_MISSING = object()
 _NONE: frozenset[int] = frozenset()
 
 
@@ -126,10 +125,11 @@ def rollout(view: View, actions: list[Action], x0: list[Any],
                 ns[slot] = val
         written = p.builtin_written
         if p.effects:
-            if three:
-                ns, w = effects3(p.effects, s, ns, A, True, view, out, k, p.text)
-                written = written | w
-            elif p.fx is not None:
+            if p.fx is None:
+                ns, w = effects(p.effects, s, ns, A, view, out, k, p.text)
+                if three:  # only three-valued replay asks which unknown values were written
+                    written = written | w
+            else:
                 hits: list[int] = []
                 base = ns
                 ns = p.fx(s, A, base, hits)
@@ -139,8 +139,6 @@ def rollout(view: View, actions: list[Action], x0: list[Any],
                         lo, hi = env[slot]
                         if not lo <= ns[slot] <= hi:
                             _limits(out, view, k, s, slot, ns[slot], p.text)
-            else:
-                ns = effects2(p.effects, s, ns, A, view, out, k, p.text)
         autos: list[tuple[int, list[Any], frozenset[int]]] = []
         after_action = ns
         # x0 need not be a fixpoint; every later state is, so a step that changes nothing
@@ -157,88 +155,55 @@ def _conflict(view: View, what: str, slot: int, detail: str) -> SpecModelError:
     return SpecModelError(f"{what} {detail.format(name=name)}")
 
 
-def effects2(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tuple[Any, ...],
-             view: View, out: Findings, step: int, what: str,
-             pre: list[Any] | None = None) -> list[Any]:
+def effects(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tuple[Any, ...],
+            view: View, out: Findings, step: int, what: str, pre: list[Any] | None = None,
+            certain: bool | None = True) -> tuple[list[Any], frozenset[int]]:
     """Simultaneous effects, evaluated on `s`, written over `base` (s with the built-in
-    effect) — two-valued. Returns `base` itself when no value changes."""
-    new = base
+    effect), in the view's logic: returns the new state (`base` itself when no value changes)
+    and the slots written, which matter when values are unknown (an unknown value that is
+    written may have changed). Three-valued, an effect whose `when` is unknown (or, `certain`
+    None, an auto whose trigger is unknown) makes the value it would change unknown; on known
+    values both logics compute the same state."""
+    values: dict[int, Any] = {}
     ops: dict[int, str] = {}
+    unsure: set[int] = set()
     for slot, op, vfn, wfn, _eff in effects:
-        if wfn is not None and not wfn(s, A):
-            continue
+        sure = certain
+        if wfn is not None:
+            w = wfn(s, A)
+            if w is None:
+                sure = None
+            elif not w:
+                continue
         v = vfn(s, A)
         seen = ops.get(slot)
         if op == "=":
             if seen is not None:
                 if seen != "=":
                     raise _conflict(view, what, slot, "both sets and changes {name}")
-                if new[slot] != v:
+                if values[slot] != v:
                     raise _conflict(view, what, slot, f"sets {{name}} to two different values "
-                                    f"at once ({value_text(new[slot])} and {value_text(v)})")
+                                    f"at once ({value_text(values[slot])} and {value_text(v)})")
         else:
             if seen == "=":
                 raise _conflict(view, what, slot, "both sets and changes {name}")
-            v = (new[slot] if seen is not None else s[slot]) + (v if op == "+=" else -v)
+            cur = values[slot] if seen is not None else s[slot]
+            v = (UNKNOWN if cur is UNKNOWN or v is UNKNOWN
+                 else cur + v if op == "+=" else cur - v)
         ops[slot] = op if op == "=" else "+"
-        if new[slot] != v:
-            if new is base:
-                new = base.copy()
-            new[slot] = v
+        values[slot] = v
+        if sure is None:
+            unsure.add(slot)
+    if not values:
+        return base, _NONE
+    new = base
+    for slot, v in values.items():
+        new = _write(new, base, slot, v, slot in unsure)
     limits = view.limits  # every value written is checked, whether it changed or not
-    for slot in ops:
+    for slot in values:
         if slot in limits:
             _limits(out, view, step, pre or s, slot, new[slot], what)
-    return new
-
-
-def effects3(effects: tuple[Any, ...], s: list[Any], base: list[Any], A: tuple[Any, ...],
-             certain: bool | None, view: View, out: Findings, step: int,
-             what: str, pre: list[Any] | None = None) -> tuple[list[Any], frozenset[int]]:
-    """`effects2` in three-valued logic. Also returns the slots written, which matter when
-    values are unknown: an unknown value that is written may have changed. An effect whose
-    `when` is unknown (or, `certain` None, an auto whose trigger is unknown) makes the value
-    it would change unknown."""
-    assigned: dict[int, Any] = {}
-    deltas: dict[int, Any] = {}
-    unsure: set[int] = set()
-    for slot, op, vfn, wfn, _eff in effects:
-        w: bool | None = certain
-        if wfn is not None:
-            wv = wfn(s, A)
-            if wv is False:
-                continue
-            if wv is None:
-                w = None
-        v = vfn(s, A)
-        if op == "=":
-            prev = assigned.get(slot, _MISSING)
-            if prev is not _MISSING and prev != v:
-                raise _conflict(view, what, slot, f"sets {{name}} to two different values at "
-                                f"once ({value_text(prev)} and {value_text(v)})")
-            assigned[slot] = v
-        else:
-            if v is not UNKNOWN and op == "-=":
-                v = -v
-            d = deltas.get(slot, 0.0)
-            deltas[slot] = UNKNOWN if (v is UNKNOWN or d is UNKNOWN) else d + v
-        if w is None:
-            unsure.add(slot)
-    if not assigned and not deltas:
-        return base, frozenset()
-    new = base
-    for slot, v in assigned.items():
-        if slot in deltas:
-            raise _conflict(view, what, slot, "both sets and changes {name}")
-        new = _write(new, base, slot, v, slot in unsure)
-    for slot, d in deltas.items():
-        cur = s[slot]
-        v = UNKNOWN if (cur is UNKNOWN or d is UNKNOWN) else cur + d
-        new = _write(new, base, slot, v, slot in unsure)
-    for slot in (*assigned, *deltas):  # checked whether the value changed or not
-        if slot in view.limits:
-            _limits(out, view, step, pre or s, slot, new[slot], what)
-    return new, frozenset((*assigned, *deltas))
+    return new, frozenset(values)
 
 
 def _write(new: list[Any], base: list[Any], slot: int, v: Any, unsure: bool) -> list[Any]:
@@ -281,8 +246,8 @@ def _fixpoint2(view: View, s: list[Any], autos: list[tuple[int, list[Any], froze
                         _limits(out, view, step, pre, slot, new[slot],
                                 f"auto {table[i][2].name}")
         else:
-            new = effects2(table[i][1], s, s, NO_ACTION, view, out, step,
-                           f"auto {table[i][2].name}", pre)
+            new = effects(table[i][1], s, s, NO_ACTION, view, out, step,
+                          f"auto {table[i][2].name}", pre)[0]
         if new is s:
             i = first(s, i + 1)
             continue
@@ -303,12 +268,12 @@ def _fixpoint3(view: View, s: list[Any], autos: list[tuple[int, list[Any], froze
     fired = 0
     maybe: set[int] = set()
     while True:
-        for i, (wfn, effects, auto) in enumerate(view.autos):
+        for i, (wfn, fx, auto) in enumerate(view.autos):
             w = wfn(s, NO_ACTION)
             if w is False:
                 continue
-            new, written = effects3(effects, s, s, NO_ACTION, None if w is None else True,
-                                    view, out, step, f"auto {auto.name}", pre)
+            new, written = effects(fx, s, s, NO_ACTION, view, out, step, f"auto {auto.name}",
+                                   pre, None if w is None else True)
             if new is s:
                 if i not in maybe and any(s[slot] is UNKNOWN for slot in written):
                     maybe.add(i)
