@@ -141,21 +141,20 @@ def _reachability(lint: Lint, f: M.Fsm, names: list[str]) -> None:
 
 
 def _exclusive_and_covering(lint: Lint, f: M.Fsm, modes: list[M.Mode]) -> None:
-    comp = modespace.Compiler(lint.symbols)
     try:
-        formulas = {m.name: comp.mode(m.name) for m in modes}
-        result = modespace.analyse(formulas, comp.vars)
-    except (modespace.Unsupported, RecursionError):
+        formulas, slots = modespace.modes_of(lint.device, [m.name for m in modes])
+        result = modespace.analyse(formulas, slots)
+    except modespace.Unsupported:
         return  # a predicate the type checks already reported, or one we cannot decide
     order = [s.name for s in lint.device.states] + [c.name for c in lint.device.controls]
     where = lint.item_name(f)
     by_name = {m.name: m for m in modes}
     for (a, b), x in list(result.overlaps.items())[:MAX_OVERLAP_REPORTS]:
         lint.report("E021", where, f"modes {a} and {b} of fsm {f.name} can hold at once",
-                    "both hold when " + modespace.show(x, comp.vars, order),
+                    "both hold when " + modespace.show(x, slots, order),
                     (f"mode {a} is declared at {location_text(by_name[a].span)}",
                      f"mode {b} is declared at {location_text(by_name[b].span)}"))
     if result.uncovered is not None:
         lint.report("E022", where, f"some states are in no mode of fsm {f.name}",
-                    "for example " + (modespace.show(result.uncovered, comp.vars, order)
+                    "for example " + (modespace.show(result.uncovered, slots, order)
                                       or "every state"))

@@ -15,7 +15,7 @@ predicates, LTLf atoms, the task's goal) and the range limits every write must r
 * the thresholds say where a `wait` must be able to end (`wait_targets`): exactly at a
   threshold where `>=`/`<`/`==` flip, just past it where `>`/`<=` flip.
 
-The lowered conditions of the checker (`checker.conditions`) are the only input; nothing here
+The lowered conditions of the checker (`semantics.conditions`) are the only input; nothing here
 re-reads the spec.
 """
 
@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from macoplanner.compiler.semantics.compiled import CompiledDevice
+from macoplanner.compiler.semantics.conditions import FLIP
 
 Affine = tuple[float, float]
-FLIP = {"==": "==", "!=": "!=", "<": ">", "<=": ">=", ">": "<", ">=": "<="}
 #: ops whose truth changes between just below T and T itself, and between T and just above.
 AT_OPS = frozenset({">=", "<", "==", "!="})
 HEADROOM_FACTOR = 20.0

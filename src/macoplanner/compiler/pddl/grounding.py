@@ -24,8 +24,9 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from macoplanner.compiler.pddl.abstraction import AT_OPS, FLIP, PAST_OPS, Numbers, collect
+from macoplanner.compiler.pddl.abstraction import AT_OPS, PAST_OPS, Numbers, collect
 from macoplanner.compiler.semantics.compiled import CompiledDevice
+from macoplanner.compiler.semantics.conditions import FLIP
 from macoplanner.compiler.semantics.linked import View
 from macoplanner.compiler.semantics.patterns import Action, matches
 from macoplanner.compiler.semantics.values import fmt_number

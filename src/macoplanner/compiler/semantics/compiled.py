@@ -742,6 +742,14 @@ def _quantity_units(device: Any) -> set[str | None]:
     return out
 
 
+def definitions(device: Any) -> tuple[Symbols, bool]:
+    """The device's symbols with its modes and LEDs lowered (nothing else compiled), and
+    whether they all lowered without error: lint decides mode questions on these."""
+    c = _Compiler(device)
+    sym = c.symbols()
+    return sym, not c.diags
+
+
 def compile_device(device: Any) -> CompiledDevice:
     """Compile one IR device; raises `CompileError` with diagnostics if names or types do not
     resolve (lint reports the same problems, with more context)."""
