@@ -8,7 +8,10 @@ kind (E019, E018): each of these would make every later check and the rollout gu
 from __future__ import annotations
 
 from macoplanner.compiler.lint.context import Lint
-from macoplanner.compiler.lint.types import Types, VType, _a, _list
+from macoplanner.compiler.lint.types import Types
+from macoplanner.compiler.semantics.types import VType
+from macoplanner.compiler.semantics.types import article as _a
+from macoplanner.compiler.semantics.types import listing as _list
 from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema import units as U

@@ -8,7 +8,8 @@ safety clause, FSM, procedure or parameter, or one of the violation kinds that h
 from __future__ import annotations
 
 from macoplanner.compiler.lint.context import Lint
-from macoplanner.compiler.lint.types import Types, VType
+from macoplanner.compiler.lint.types import Types
+from macoplanner.compiler.semantics.types import VType
 from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import model as M
 

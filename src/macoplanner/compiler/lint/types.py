@@ -3,25 +3,23 @@
 A condition is checked against the symbol table: the subject of a comparison (a state variable,
 a control with a setting, a mode or a parameter) fixes the type the other side must have; enum
 values must belong to that subject (E012); ordering applies to numbers only (E013); quantities
-must have a unit of the subject's dimension (E014). Action patterns must name controls whose kind
-accepts the action (E017).
+must have a unit of the subject's dimension (E014). Those type rules are the lowering's own
+(`semantics.types`): lint walks the spec, resolves names and reports where each rule breaks.
+Action patterns must name controls whose kind accepts the action (E017).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Literal
-
 from macoplanner.compiler.lint.context import Lint
 from macoplanner.compiler.lint.source import Where
+from macoplanner.compiler.semantics import types as T
+from macoplanner.compiler.semantics.types import ANY, VType
 from macoplanner.compiler.symbols import BOOL
 from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import model as M
-from macoplanner.ir_schema import units as U
 from macoplanner.ir_schema.span import Span
 
 SUBJECT_KINDS = ("state", "control", "mode", "parameter")
-ORDERING = frozenset({"<", "<=", ">", ">="})
 PARAM_NAMES = ("$value", "$seconds")
 
 # Which control kinds each primitive acts on (move_to: any control).
@@ -31,31 +29,7 @@ FITS: dict[str, frozenset[str]] = {
     "rotate": frozenset({"knob", "selector", "keyswitch"}),
 }
 PASSIVE_KINDS = frozenset({"led", "display", "sensor"})
-
-
-@dataclass(frozen=True)
-class VType:
-    """The type of an operand: what values the other side of a comparison may take."""
-
-    kind: Literal["enum", "bool", "number", "any"]
-    values: tuple[str, ...] = ()
-    unit: str | None = None
-    range: tuple[float, float] | None = None
-    what: str = ""
-
-
-ANY = VType("any")
 Params = dict[str, VType]
-
-
-def describe(t: VType) -> str:
-    if t.kind == "enum":
-        return "an enum"
-    if t.kind == "bool":
-        return "a boolean"
-    if t.kind == "number":
-        return f"a number in {t.unit}" if t.unit else "a number"
-    return "a value"
 
 
 class Types:
@@ -104,7 +78,7 @@ class Types:
                 help_ = f"compare it with a value: {r.name} == {t.values[0]}"
             elif t is not None and t.kind == "number":
                 help_ = f"compare it with a number: {r.name} > 0"
-            self.lint.report("E013", r.span, f"'{r.name}' is {_a(_sym_desc(s))}, not a condition",
+            self.lint.report("E013", r.span, f"'{r.name}' is {T.article(_sym_desc(s))}, not a condition",
                              help_)
             return
         if self._value_used_as(r, "a condition"):
@@ -152,13 +126,8 @@ class Types:
         lt = self.operand_type(left, params)
         if lt is None:
             return
-        if c.op in ORDERING and lt.kind in ("enum", "bool"):
-            self.lint.report("E013", c.span, f"'{c.op}' compares numbers, but {lt.what} is "
-                             f"{describe(lt)}", "use == or != with "
-                             + ("true or false" if lt.kind == "bool"
-                                else f"one of {_list(lt.values)}"))
-            return
-        self.fits(lt, right, params)
+        if not self.issue(T.ordering(c.op, lt, c.span)):
+            self.fits(lt, right, params)
 
     def operand_type(self, o: X.Operand, params: Params | None) -> VType | None:
         """The type of the subject side of a comparison (None: reported as unusable)."""
@@ -183,7 +152,7 @@ class Types:
             return VType("bool", what=f"mode {r.name}")
         if s.kind not in SUBJECT_KINDS or s.domain is None:
             if report:
-                self.lint.report("E013", r.span, f"'{r.name}' is {_a(_sym_desc(s))} and has no "
+                self.lint.report("E013", r.span, f"'{r.name}' is {T.article(_sym_desc(s))} and has no "
                                  "value", "compare state variables, modes, parameters and "
                                  "controls that have a setting (switches, knobs, LEDs, "
                                  "displays)")
@@ -215,106 +184,36 @@ class Types:
         return params[p.name]
 
     # ------------------------------------------------------------------ values against a type
+    def issue(self, problem: T.Issue | None) -> bool:
+        """Report a broken type rule; whether there was one."""
+        if problem is None:
+            return False
+        self.lint.report(problem.code, problem.span, problem.message, problem.help)
+        return True
+
     def fits(self, t: VType, o: X.Operand, params: Params | None = None, *,
-             value_code: str = "E012", check_range: bool = False) -> bool:
-        """Whether operand `o` can be compared with (or assigned to) something of type `t`;
-        reports why not. `value_code` is the code for a value outside the domain."""
+             value_code: str = "E012", check_range: bool = False, assign: bool = False) -> bool:
+        """Whether operand `o` can be compared with (or, `assign`, written into) something of
+        type `t`; reports why not. `value_code` is the code for a value outside the domain."""
         if isinstance(o, X.ParamRef):
             pt = self.param_type(o, params)
-            return pt is None or self.compatible(t, pt, o.span)
+            return pt is None or not self.issue(T.compatible(t, pt, o.span, assign=assign))
         if t.kind == "enum" and isinstance(o, X.Ref) and o.name in t.values:
             return True  # values have their own namespace: mode STOPPED, value STOPPED
         if isinstance(o, X.Ref) and self._is_subject(o):
             st = self.subject_type(o)
-            return st is None or self.compatible(t, st, o.span)
-        if t.kind == "any":
-            if isinstance(o, X.Ref) and o.name not in self.sym.values:
-                self.lint.report(value_code, o.span, f"'{o.name}' is not a value of any "
-                                 "variable or control", self.lint.suggest(o.name,
-                                                                          self.all_values))
-                return False
-            return True
-        if t.kind == "enum":
-            if isinstance(o, X.Ref):
-                if o.name in t.values:
-                    return True
-                self.lint.report(value_code, o.span,
-                                 f"'{o.name}' is not a value of {t.what}",
-                                 self.lint.suggest(o.name, t.values)
-                                 or f"the values of {t.what} are {_list(t.values)}")
-                return False
-            self.lint.report("E013", o.span, f"{t.what} is an enum; it cannot take "
-                             f"{X.operand_text(o)}", f"use one of {_list(t.values)}")
-            return False
-        if t.kind == "bool":
-            if isinstance(o, X.BoolLit):
-                return True
-            self.lint.report("E013", o.span, f"{t.what} is a boolean; it cannot take "
-                             f"{X.operand_text(o)}", "use true or false")
-            return False
-        # number
-        if isinstance(o, X.Quantity):
-            if not self.unit_known(o.unit, o.span) or not self.same_dim(t, o):
-                return False
-            if check_range and t.range is not None:
-                return self.in_range(t, o, value_code)
-            return True
-        self.lint.report("E013", o.span, f"{t.what} is {describe(t)}; it cannot take "
-                         f"{X.operand_text(o)}",
-                         f"write a number{' in ' + t.unit if t.unit else ''}")
-        return False
-
-    def compatible(self, t: VType, s: VType, where: Span | None) -> bool:
-        """Whether two typed things can be compared or assigned to each other."""
-        if "any" in (t.kind, s.kind):
-            return True
-        if t.kind != s.kind:
-            self.lint.report("E013", where, f"{s.what} is {describe(s)} but {t.what} is "
-                             f"{describe(t)}")
-            return False
-        if t.kind == "enum" and t.values and s.values and not set(t.values) & set(s.values):
-            self.lint.report("E013", where, f"{s.what} and {t.what} have no value in common")
-            return False
-        if t.kind == "number" and not U.same_dimension(t.unit, s.unit):
-            if U.is_unit(t.unit) and U.is_unit(s.unit):
-                self.lint.report("E014", where, f"{s.what} is in {_unit(s.unit)} but {t.what} "
-                                 f"is in {_unit(t.unit)}", "the dimensions differ: "
-                                 f"{U.dimension(s.unit)} vs {U.dimension(t.unit)}")
-            return False
-        return True
+            return st is None or not self.issue(T.compatible(t, st, o.span, assign=assign))
+        return not self.issue(T.literal(t, o, self.all_values, value_code=value_code,
+                                        check_range=check_range))
 
     def unit_known(self, unit: str | None, where: Span | None) -> bool:
-        if unit is None or U.is_unit(unit):
-            return True
-        self.lint.report("E014", where, f"unknown unit '{unit}'",
-                         "units are pint units: s, min, h, mm, deg, degC, Hz, rpm, N, V, mW, %")
-        return False
+        return not self.issue(T.unit_known(unit, where))
 
     def same_dim(self, t: VType, q: X.Quantity) -> bool:
-        """A plain number takes the subject's unit; a unit must be of the same dimension."""
-        if q.unit is None or U.same_dimension(t.unit, q.unit):
-            return True
-        if not U.is_unit(t.unit):
-            return True  # the subject's unit is reported where it is declared
-        self.lint.report("E014", q.span, f"{X.operand_text(q)} does not fit {t.what}, which "
-                         f"is {describe(t) if t.unit else 'a plain number'}",
-                         f"the dimensions differ: {U.dimension(q.unit)} vs "
-                         f"{U.dimension(t.unit)}")
-        return False
+        return not self.issue(T.same_dimension(t, q))
 
     def in_range(self, t: VType, q: X.Quantity, code: str) -> bool:
-        assert t.range is not None
-        try:
-            v = U.convert(q.value, q.unit or t.unit, t.unit)
-        except U.UnitError:
-            return True
-        lo, hi = t.range
-        if lo <= v <= hi:
-            return True
-        self.lint.report(code, q.span, f"{X.operand_text(q)} is outside the range of {t.what}",
-                         f"the range is [{X.fmt_number(lo)}, {X.fmt_number(hi)}]"
-                         + (f" {t.unit}" if t.unit else ""))
-        return False
+        return not self.issue(T.in_range(t, q, code))
 
     # ------------------------------------------------------------------ actions
     def pattern(self, p: X.Pattern) -> None:
@@ -334,7 +233,7 @@ class Types:
             if t.control_kind not in M.CONTROL_KINDS:
                 self.lint.report("E010", t.span, f"unknown control kind '{t.control_kind}'",
                                  self.lint.suggest(t.control_kind, M.CONTROL_KINDS)
-                                 or f"the kinds are {_list(M.CONTROL_KINDS)}")
+                                 or f"the kinds are {T.listing(M.CONTROL_KINDS)}")
             else:
                 kinds = (t.control_kind,)
                 if prim in FITS and t.control_kind not in FITS[prim]:
@@ -362,14 +261,14 @@ class Types:
             s = self.sym.get(name)
             hint = self.lint.suggest(name, self.sym.names("control"))
             if s is not None and hint is None:
-                hint = f"'{name}' is {_a(_sym_desc(s))}; actions act on controls"
+                hint = f"'{name}' is {T.article(_sym_desc(s))}; actions act on controls"
             self.lint.report(unknown_code, where, f"undefined control '{name}'", hint)
             return None
         if prim in ("move_to", "verify", "wait"):
             return control
         if control.kind in PASSIVE_KINDS:
             self.lint.report("E017", where, f"{prim} does not apply to {name}, "
-                             f"{_a(control.kind)}", "LEDs, displays and sensors accept no action; "
+                             f"{T.article(control.kind)}", "LEDs, displays and sensors accept no action; "
                              "use verify to read them")
             return None
         if control.readonly:
@@ -381,7 +280,7 @@ class Types:
             prim == "rotate" and control.geometry.rotation is not None)
         if not fits:
             self.lint.report("E017", where, f"{prim} does not apply to {name}, "
-                             f"{_a(control.kind)}", _fits_help(prim))
+                             f"{T.article(control.kind)}", _fits_help(prim))
             return None
         return control
 
@@ -393,7 +292,7 @@ class Types:
             if g.rotation is None:
                 self.lint.report("E013", v.span, f"{control.name} has positions, not a "
                                  "numeric setting", f"rotate it to one of "
-                                 f"{_list(control.positions)}")
+                                 f"{T.listing(control.positions)}")
                 return
             t = VType("number", unit=g.rotation_unit or "deg", range=g.rotation,
                       what=f"the rotation of {control.name}")
@@ -456,19 +355,15 @@ class Types:
             assert d is not None
             t = VType(d.type, d.values, d.unit, d.range, e.var)
         elif s is not None:
-            self.lint.report("E013", where, f"'{e.var}' is {_a(_sym_desc(s))}; effects set "
+            self.lint.report("E013", where, f"'{e.var}' is {T.article(_sym_desc(s))}; effects set "
                              "state variables")
         else:
             pool = self.sym.names("state") + [c.name for c in self.lint.device.controls
                                               if self.sym.get(c.name).var]
             self.lint.report("E010", where, f"undefined state variable '{e.var}'",
                              self.lint.suggest(e.var, pool))
-        if t is not None:
-            if e.op != "=" and t.kind != "number":
-                self.lint.report("E013", e.span, f"'{e.op}' needs a number, but {e.var} is "
-                                 f"{describe(t)}", "use =")
-            else:
-                self.fits(t, e.value, params, check_range=e.op == "=")
+        if t is not None and not self.issue(T.delta(e.op, t, e.span)):
+            self.fits(t, e.value, params, check_range=e.op == "=", assign=True)
         self.condition(e.when, params=params)
 
 
@@ -488,10 +383,6 @@ def _sym_desc(s: object) -> str:
             "parameter": "parameter", "mode": "mode"}.get(kind, kind)
 
 
-def _a(noun: str) -> str:
-    return ("an " if noun[:1] in "aeiou" else "a ") + noun
-
-
 def _fits_help(prim: str) -> str:
     kinds = ", ".join(sorted(FITS[prim]))
     extra = " (and controls with a rotation range)" if prim == "rotate" else ""
@@ -500,14 +391,3 @@ def _fits_help(prim: str) -> str:
 
 def _past(prim: str) -> str:
     return {"press": "pressed", "toggle": "toggled", "rotate": "rotated"}.get(prim, "used")
-
-
-def _list(values: tuple[str, ...] | list[str]) -> str:
-    vals = list(dict.fromkeys(values))
-    if len(vals) > 8:
-        vals = vals[:8] + ["…"]
-    return ", ".join(vals) if vals else "(none)"
-
-
-def _unit(u: str | None) -> str:
-    return u if u else "no unit"
