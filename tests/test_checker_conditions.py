@@ -78,7 +78,7 @@ def test_kleene_logic_on_unknown_values() -> None:
     ("load < ON", "E013"),
     ("voltage_ok == ON", "E013"),
     ("unloaded_run_s > 5 mm", "E014"),
-    ("LED_ON == 1", "E012"),
+    ("LED_ON == 1", "E013"),  # an LED is an enum over OFF and ON: a number is no value
     ("load", "E013"),
     ("$value == ON", "E013"),
 ])

@@ -3,15 +3,17 @@
 Preconditions, effect guards (`when`), auto-transition triggers, safety triggers, mode
 predicates, LED logic, FSM guards, `verify` steps and the state atoms of LTLf rules are all
 lowered here, once, from the IR's expression trees into small resolved trees (`LCond`): names
-are bound to slots, enum values checked, quantities converted to the unit of the variable they
-are compared with, modes and LEDs expanded into their predicates. A lowered tree then has two
-evaluators that must agree on fully known states (a property test checks it):
+are bound to slots, types checked by the shared rules of `semantics.types` (lint's too), units
+converted to the unit of the variable they are compared with, modes and LEDs expanded into
+their predicates. Every evaluator of a lowered tree comes from one definition (the comparison
+table `CMP` and the Kleene connectives `CONNECTIVES`), in two logics that agree on fully known
+states (property tests check it):
 
-* `python_source` turns it into a Python expression over the state list `s` and the action
-  context `A`, compiled once per device: the fast path of the rollout.
-* `eval3` evaluates it in Kleene's three-valued logic, where `None` means "depends on an
-  unknown value": used whenever Abs() left a value unknown, so that nothing that depends on
-  an unknown value is ever silently true.
+* `python_source` turns it into a two-valued Python expression over the state list `s` and
+  the action context `A`, compiled once per device: the fast path of the rollout;
+* `kleene_source` into the three-valued one, and `eval3` interprets it, in Kleene's logic,
+  where `None` means "depends on an unknown value": used whenever Abs() left a value unknown,
+  so that nothing that depends on an unknown value is ever silently true.
 
 Lowered trees are tuples (hashable, picklable, cheap to store in the compiled cache):
 
@@ -29,15 +31,18 @@ from __future__ import annotations
 import math
 import operator
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import replace
 from typing import Any
 
-from macoplanner.compiler.semantics.symtab import Symbols
+from macoplanner.compiler.semantics import types as T
+from macoplanner.compiler.semantics.symtab import SlotInfo, Symbols
+from macoplanner.compiler.semantics.types import VType
 from macoplanner.compiler.semantics.unitconv import UnitTable
 from macoplanner.compiler.semantics.values import UNKNOWN
 
 LCond = tuple[Any, ...]
 Term = tuple[Any, ...]
+Subject = tuple[Any, VType, bool]  # (term or lowered predicate, its type, predicate?)
 TRUE: LCond = ("const", True)
 FALSE: LCond = ("const", False)
 NO_ACTION: tuple[int, Any, Any] = (0, None, None)
@@ -56,14 +61,15 @@ class LowerError(Exception):
         self.help = help
 
 
-@dataclass(frozen=True)
-class VType:
-    """What a subject of a comparison holds: enum values, a boolean, a number in a unit, or a
-    condition (a mode or an LED, compared with true/false or ON/OFF)."""
+    @classmethod
+    def of(cls, issue: T.Issue) -> LowerError:
+        return cls(issue.code, issue.message, issue.span, issue.help)
 
-    kind: str  # "enum" | "bool" | "number" | "cond" | "led" | "any"
-    values: tuple[str, ...] = ()
-    unit: str | None = None
+
+def _check(issue: T.Issue | None) -> None:
+    """Refuse a broken type rule (the rules are `semantics.types`, shared with lint)."""
+    if issue is not None:
+        raise LowerError.of(issue)
 
 
 # ------------------------------------------------------------------ lowering
@@ -133,7 +139,8 @@ class Lowerer:
             info = sym.slots[slot]
             if info.type == "bool":
                 return ("truth", slot)
-            raise LowerError("E013", f"'{name}' is {_article(info.type)}, not a condition",
+            raise LowerError("E013", f"'{name}' is {T.describe(_slot_type(info, name))}, not "
+                             "a condition",
                              r.span, _compare_help(name, info.values))
         raise self._undefined(name, r.span)
 
@@ -148,14 +155,23 @@ class Lowerer:
             left, right, ls, op = right, left, rs, FLIP[op]
         if ls is None:
             return self._fold(left, op, right, e.span)
-        term, vt = ls
-        return self._against(term, vt, op, right, e.span, subject=X.operand_text(left))
+        term, vt, predicate = ls
+        _check(T.ordering(op, vt, e.span))
+        if predicate:  # an LED or a mode: its predicate, or its negation
+            value = isinstance(right, X.Ref) and right.name in vt.values  # ON/OFF first
+            if not value and (self._subject(right) or self._mode_subject(right)):
+                raise LowerError("E013", f"cannot compare {X.operand_text(left)} with "
+                                 f"{X.operand_text(right)}", e.span)
+            _check(T.literal(vt, right, tuple(self.sym.values)))
+            want = right.name == "ON" if vt.kind == "enum" else right.value
+            return term if (want == (op == "==")) else negate(term)
+        return ("cmp", op, term, self._operand(right, vt, e.span))
 
-    def _mode_subject(self, o: Any) -> tuple[Any, VType] | None:
+    def _mode_subject(self, o: Any) -> Subject | None:
         from macoplanner.ir_schema import expr as X
 
         if isinstance(o, X.Ref) and self._is_mode(o.name):
-            return self._mode(o.name, o.span), VType("cond")
+            return self._mode(o.name, o.span), VType("bool", what=f"mode {o.name}"), True
         return None
 
     def _is_mode(self, name: str) -> bool:
@@ -166,8 +182,9 @@ class Lowerer:
             return self.modes.lower(name, span)
         return self.sym.modes[name]
 
-    def _subject(self, o: Any) -> tuple[Any, VType] | None:
-        """(term, type) if the operand reads the state or the action; None for a literal."""
+    def _subject(self, o: Any) -> Subject | None:
+        """(term, type, predicate?) if the operand reads the state, a parameter or the
+        action; None for a literal. An LED's term is its lowered `lit` (predicate)."""
         from macoplanner.ir_schema import expr as X
 
         if isinstance(o, X.ParamRef):
@@ -176,12 +193,12 @@ class Lowerer:
                     raise LowerError("E013", "$value is only defined in toggle and rotate "
                                      "action rules", o.span)
                 aff = (1.0, 0.0) if self.value.kind == "number" else None
-                return ("arg", 1, aff), self.value
+                return ("arg", 1, aff), replace(self.value, what="$value"), False
             if o.name == "$seconds":
                 if not self.seconds:
                     raise LowerError("E013", "$seconds is only defined in wait action rules",
                                      o.span)
-                return ("arg", 2, (1.0, 0.0)), VType("number", unit="s")
+                return ("arg", 2, (1.0, 0.0)), VType("number", unit="s", what="$seconds"), False
             raise LowerError("E010", f"unknown action argument '{o.name}'", o.span,
                              "the action model knows $value and $seconds")
         if not isinstance(o, X.Ref):
@@ -189,72 +206,45 @@ class Lowerer:
         sym = self.sym
         c = sym.controls.get(o.name)
         if c is not None and c.kind == "led":
-            return self._led(o.name, o.span), VType("led", ("OFF", "ON"))
+            return self._led(o.name, o.span), VType("enum", T.LED_VALUES, what=o.name), True
         slot = sym.slot_of(o.name)
         if slot is not None:
             info = sym.slots[slot]
             aff = (1.0, 0.0) if info.type == "number" else None
-            return ("slot", slot, aff), VType(info.type, info.values, info.unit)
+            return ("slot", slot, aff), _slot_type(info, o.name), False
         return None
 
-    def _against(self, term: Any, vt: VType, op: str, other: Any, span: Any,
-                 subject: str) -> LCond:
+    def _operand(self, o: Any, vt: VType, span: Any, *, assign: bool = False,
+                 delta: bool = False) -> Term:
+        """The other side of a comparison with (or, `assign`, a value written into) something
+        of type `vt`, as a term in `vt`'s unit (`delta`: an amount added, without offset)."""
         from macoplanner.ir_schema import expr as X
 
-        if vt.kind in ("led", "cond"):
-            want = self._truth_literal(other, vt, subject, span)
-            if op not in ("==", "!="):
-                raise LowerError("E013", f"'{op}' does not apply to {subject}", span)
-            return term if (want == (op == "==")) else negate(term)
-        if op in ORDERING and vt.kind != "number" and vt.kind != "any":
-            raise LowerError("E013", f"'{op}' applies to numbers only, and {subject} is "
-                             f"{_article(vt.kind)}", span)
-        if isinstance(other, X.Ref) and vt.kind == "enum" and other.name in vt.values:
-            return ("cmp", op, term, ("const", other.name))
-        os_ = self._subject(other)
+        if isinstance(o, X.Ref) and vt.kind == "enum" and o.name in vt.values:
+            return ("const", o.name)  # values have their own namespace (mode STOPPED)
+        os_ = self._subject(o)
         if os_ is not None:
-            oterm, ovt = os_
-            if ovt.kind in ("led", "cond"):
-                raise LowerError("E013", f"cannot compare {subject} with "
-                                 f"{X.operand_text(other)}", span)
+            oterm, ovt, predicate = os_
+            if predicate:
+                raise LowerError("E013", f"cannot use {X.operand_text(o)}, a condition, as "
+                                 f"a value of {vt.what}", span)
+            _check(T.compatible(vt, ovt, span, assign=assign))
             if vt.kind == "number" and ovt.kind == "number":
-                oterm = _convert_term(oterm, self.units, ovt.unit, vt.unit, span)
-            elif vt.kind != "any" and ovt.kind != "any" and vt.kind != ovt.kind:
-                raise LowerError("E013", f"cannot compare {subject} ({_article(vt.kind)}) "
-                                 f"with {X.operand_text(other)} ({_article(ovt.kind)})", span)
-            return ("cmp", op, term, oterm)
-        return ("cmp", op, term, ("const", self._literal(other, vt, subject, span)))
-
-    def _literal(self, o: Any, vt: VType, subject: str, span: Any) -> Any:
-        """A literal operand as a constant of the subject's type (units converted)."""
-        from macoplanner.ir_schema import expr as X
-
-        if vt.kind == "enum":
-            if isinstance(o, X.Ref) and o.name in vt.values:
-                return o.name
-            what = X.operand_text(o)
-            raise LowerError("E012", f"'{what}' is not a value of {subject}", span,
-                             _values_help(what, vt.values))
-        if vt.kind == "bool":
-            if isinstance(o, X.BoolLit):
-                return o.value
-            raise LowerError("E013", f"{subject} is a boolean; compare it with true or false",
-                             span)
-        if vt.kind == "number":
-            q = self._quantity(o)
-            if q is None:
-                raise LowerError("E013", f"{subject} is a number; '{X.operand_text(o)}' is "
-                                 "not", span)
-            value, unit = q
-            return self._to_unit(value, unit, vt.unit, span)
-        # "any": the action value of a wildcard action rule (a position or a plain number)
-        if isinstance(o, X.Ref):
-            return o.name
+                return _convert_term(oterm, self.units, ovt.unit, vt.unit, span, delta)
+            return oterm
         q = self._quantity(o)
-        if q is not None and q[1] is None:
-            return q[0]
-        raise LowerError("E013", f"cannot compare {subject} with '{X.operand_text(o)}' in an "
-                         "action rule on several controls", span)
+        if q is not None and isinstance(o, X.Ref):  # a parameter: its nominal value
+            _check(T.compatible(vt, VType("number", unit=q[1], what=o.name), span))
+        else:
+            _check(T.literal(vt, o, tuple(self.sym.values)))
+        if isinstance(o, X.Ref) and q is None:
+            return ("const", o.name)
+        if isinstance(o, X.BoolLit):
+            return ("const", o.value)
+        assert q is not None
+        if vt.kind == "any":
+            return ("const", q[0])
+        return _convert_term(("const", q[0]), self.units, q[1], vt.unit, span, delta)
 
     def _quantity(self, o: Any) -> tuple[float, str | None] | None:
         from macoplanner.ir_schema import expr as X
@@ -265,30 +255,13 @@ class Lowerer:
             return self.sym.params[o.name]
         return None
 
-    def _to_unit(self, value: float, unit: str | None, to: str | None, span: Any) -> float:
-        try:
-            return self.units.convert(value, unit, to)
-        except ValueError as err:
-            raise LowerError("E014", str(err), span) from None
-
-    def _truth_literal(self, o: Any, vt: VType, subject: str, span: Any) -> bool:
-        from macoplanner.ir_schema import expr as X
-
-        if vt.kind == "led" and isinstance(o, X.Ref) and o.name in ("ON", "OFF"):
-            return o.name == "ON"
-        if vt.kind == "cond" and isinstance(o, X.BoolLit):
-            return o.value
-        want = "ON or OFF" if vt.kind == "led" else "true or false"
-        raise LowerError("E012", f"{subject} compares with {want}, not "
-                         f"'{X.operand_text(o)}'", span)
-
     def _fold(self, left: Any, op: str, right: Any, span: Any) -> LCond:
         """A comparison of two literals (`5 min == 300 s`): decided now."""
         from macoplanner.ir_schema import expr as X
 
         lq, rq = self._quantity(left), self._quantity(right)
         if lq is not None and rq is not None:
-            r = self._to_unit(rq[0], rq[1], lq[1], span)
+            r = _convert_term(("const", rq[0]), self.units, rq[1], lq[1], span)[1]
             return TRUE if CMP[op](lq[0], r) else FALSE
         if isinstance(left, X.BoolLit) and isinstance(right, X.BoolLit) and op in ("==", "!="):
             return TRUE if CMP[op](left.value, right.value) else FALSE
@@ -310,44 +283,10 @@ class Lowerer:
     def lower_value(self, o: Any, slot: int, delta: bool, span: Any) -> Term:
         """The right-hand side of `set VAR op VALUE` as a term in VAR's type and unit
         (`delta`: the value is added, so a unit's offset does not apply)."""
-        from macoplanner.ir_schema import expr as X
-
         info = self.sym.slots[slot]
-        vt = VType(info.type, info.values, info.unit)
-        if delta and info.type != "number":
-            raise LowerError("E013", f"+= and -= apply to numbers only, and {info.name} is "
-                             f"{_article(info.type)}", span)
-        if info.type == "enum" and isinstance(o, X.Ref) and o.name in info.values:
-            return ("const", o.name)
-        s = self._subject(o)
-        if s is not None:
-            term, ovt = s
-            if ovt.kind in ("led", "cond"):
-                raise LowerError("E013", f"cannot set {info.name} to a condition", span)
-            if info.type == "number" and ovt.kind == "number":
-                return _convert_term(term, self.units, ovt.unit, info.unit, span, delta)
-            if ovt.kind == "enum" and info.type == "enum":
-                if not set(ovt.values) <= set(info.values):
-                    extra = sorted(set(ovt.values) - set(info.values))
-                    raise LowerError("E012", f"{', '.join(extra)} "
-                                     f"{'is' if len(extra) == 1 else 'are'} not "
-                                     f"{'a value' if len(extra) == 1 else 'values'} of "
-                                     f"{info.name}", span)
-                return term
-            if ovt.kind == info.type or ovt.kind == "any":
-                return term
-            raise LowerError("E013", f"cannot set {info.name} ({_article(info.type)}) to "
-                             f"{X.operand_text(o)} ({_article(ovt.kind)})", span)
-        if info.type == "number" and delta:
-            q = self._quantity(o)
-            if q is None:
-                raise LowerError("E013", f"{info.name} is a number; '{X.operand_text(o)}' is "
-                                 "not", span)
-            try:
-                return ("const", self.units.convert_delta(q[0], q[1], info.unit))
-            except ValueError as err:
-                raise LowerError("E014", str(err), span) from None
-        return ("const", self._literal(o, vt, info.name, span))
+        vt = _slot_type(info, info.name)
+        _check(T.delta("+=" if delta else "=", vt, span))
+        return self._operand(o, vt, span, assign=True, delta=delta)
 
 
 def _convert_term(term: Term, units: UnitTable, from_unit: str | None, to_unit: str | None,
@@ -359,22 +298,14 @@ def _convert_term(term: Term, units: UnitTable, from_unit: str | None, to_unit: 
     if delta:
         offset = 0.0
     if term[0] == "const":
-        return ("const", scale * term[1] + offset)
+        convert = units.convert_delta if delta else units.convert
+        return ("const", convert(term[1], from_unit, to_unit))
     a, b = term[2] or (1.0, 0.0)
     return (term[0], term[1], (a * scale, b * scale + offset))
 
 
-def _article(kind: str) -> str:
-    return {"enum": "an enum", "bool": "a boolean", "number": "a number", "cond": "a condition",
-            "led": "an LED"}.get(kind, "a value")
-
-
-def _values_help(word: str, values: tuple[str, ...]) -> str:
-    from macoplanner.grammar.diagnostics import did_you_mean
-
-    guess = did_you_mean(word, values)
-    listing = ", ".join(values)
-    return f"did you mean '{guess}'? (values: {listing})" if guess else f"values: {listing}"
+def _slot_type(info: SlotInfo, name: str) -> VType:
+    return VType(info.type, info.values, info.unit, info.range, name)  # type: ignore[arg-type]
 
 
 def _compare_help(name: str, values: tuple[str, ...]) -> str | None:
