@@ -16,11 +16,11 @@ boolean; the lowering expands both into their predicates.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-from macoplanner.ir_schema import expr as X
-from macoplanner.ir_schema import units as U
-from macoplanner.ir_schema.span import Span
+if TYPE_CHECKING:  # the check path imports this module without the IR models or pint
+    from macoplanner.ir_schema import expr as X
+    from macoplanner.ir_schema.span import Span
 
 ORDERING = frozenset({"<", "<=", ">", ">="})
 LED_VALUES = ("OFF", "ON")
@@ -94,6 +94,8 @@ def ordering(op: str, t: VType, span: Span | None) -> Issue | None:
 def literal(t: VType, o: X.Operand, all_values: tuple[str, ...] | list[str], *,
             value_code: str = "E012", check_range: bool = False) -> Issue | None:
     """Whether the literal `o` (a value name, true/false or a quantity) fits type `t`."""
+    from macoplanner.ir_schema import expr as X
+
     if t.kind == "any":
         if isinstance(o, X.Ref) and o.name not in all_values:
             return Issue(value_code, o.span, f"'{o.name}' is not a value of any variable or "
@@ -130,6 +132,8 @@ def compatible(t: VType, s: VType, where: Span | None, *, assign: bool = False
                ) -> Issue | None:
     """Whether `s` can be compared with `t` (or, `assign`, written into `t`: every value of
     an enum must then be one of `t`'s)."""
+    from macoplanner.ir_schema import units as U
+
     if "any" in (t.kind, s.kind):
         return None
     if t.kind != s.kind:
@@ -160,6 +164,8 @@ def delta(op: str, t: VType, span: Span | None) -> Issue | None:
 
 
 def unit_known(unit: str | None, where: Span | None) -> Issue | None:
+    from macoplanner.ir_schema import units as U
+
     if unit is None or U.is_unit(unit):
         return None
     return Issue("E014", where, f"unknown unit '{unit}'",
@@ -168,6 +174,9 @@ def unit_known(unit: str | None, where: Span | None) -> Issue | None:
 
 def same_dimension(t: VType, q: X.Quantity) -> Issue | None:
     """A plain number takes the subject's unit; a unit must be of the same dimension."""
+    from macoplanner.ir_schema import expr as X
+    from macoplanner.ir_schema import units as U
+
     if q.unit is None or U.same_dimension(t.unit, q.unit) or not U.is_unit(t.unit):
         return None  # (a subject's unknown unit is reported where it is declared)
     return Issue("E014", q.span, f"{X.operand_text(q)} does not fit {t.what}, which is "
@@ -176,6 +185,9 @@ def same_dimension(t: VType, q: X.Quantity) -> Issue | None:
 
 
 def in_range(t: VType, q: X.Quantity, code: str) -> Issue | None:
+    from macoplanner.ir_schema import expr as X
+    from macoplanner.ir_schema import units as U
+
     assert t.range is not None
     try:
         v = U.convert(q.value, q.unit or t.unit, t.unit)
