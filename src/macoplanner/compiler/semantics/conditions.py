@@ -3,15 +3,17 @@
 Preconditions, effect guards (`when`), auto-transition triggers, safety triggers, mode
 predicates, LED logic, FSM guards, `verify` steps and the state atoms of LTLf rules are all
 lowered here, once, from the IR's expression trees into small resolved trees (`LCond`): names
-are bound to slots, enum values checked, quantities converted to the unit of the variable they
-are compared with, modes and LEDs expanded into their predicates. A lowered tree then has two
-evaluators that must agree on fully known states (a property test checks it):
+are bound to slots, types checked by the shared rules of `semantics.types` (lint's too), units
+converted to the unit of the variable they are compared with, modes and LEDs expanded into
+their predicates. Every evaluator of a lowered tree comes from one definition (the comparison
+table `CMP` and the Kleene connectives `CONNECTIVES`), in two logics that agree on fully known
+states (property tests check it):
 
-* `python_source` turns it into a Python expression over the state list `s` and the action
-  context `A`, compiled once per device: the fast path of the rollout.
-* `eval3` evaluates it in Kleene's three-valued logic, where `None` means "depends on an
-  unknown value": used whenever Abs() left a value unknown, so that nothing that depends on
-  an unknown value is ever silently true.
+* `python_source` turns it into a two-valued Python expression over the state list `s` and
+  the action context `A`, compiled once per device: the fast path of the rollout;
+* `kleene_source` into the three-valued one, and `eval3` interprets it, in Kleene's logic,
+  where `None` means "depends on an unknown value": used whenever Abs() left a value unknown,
+  so that nothing that depends on an unknown value is ever silently true.
 
 Lowered trees are tuples (hashable, picklable, cheap to store in the compiled cache):
 
@@ -28,27 +30,25 @@ from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import replace
 from typing import Any
 
-from macoplanner.compiler.semantics.symtab import Symbols
+from macoplanner.compiler.semantics import types as T
+from macoplanner.compiler.semantics.symtab import SlotInfo, Symbols
+from macoplanner.compiler.semantics.types import VType
 from macoplanner.compiler.semantics.unitconv import UnitTable
 from macoplanner.compiler.semantics.values import UNKNOWN
 from macoplanner.ir_schema import kinds as K
 
 LCond = tuple[Any, ...]
 Term = tuple[Any, ...]
+Subject = tuple[Any, VType, bool]  # (term or lowered predicate, its type, predicate?)
 TRUE: LCond = ("const", True)
 FALSE: LCond = ("const", False)
 NO_ACTION: tuple[int, Any, Any] = (0, None, None)
+CondFn = Callable[[list[Any], tuple[Any, ...]], Any]
 
-_OPS: dict[str, Callable[[Any, Any], bool]] = {
-    "==": operator.eq, "!=": operator.ne, "<": operator.lt, "<=": operator.le,
-    ">": operator.gt, ">=": operator.ge,
-}
-_FLIP = {"==": "==", "!=": "!=", "<": ">", "<=": ">=", ">": "<", ">=": "<="}
-ORDERING = frozenset({"<", "<=", ">", ">="})
 
 
 class LowerError(Exception):
@@ -62,14 +62,15 @@ class LowerError(Exception):
         self.help = help
 
 
-@dataclass(frozen=True)
-class VType:
-    """What a subject of a comparison holds: enum values, a boolean, a number in a unit, or a
-    condition (a mode or an LED, compared with true/false or ON/OFF)."""
+    @classmethod
+    def of(cls, issue: T.Issue) -> LowerError:
+        return cls(issue.code, issue.message, issue.span, issue.help)
 
-    kind: str  # "enum" | "bool" | "number" | "cond" | "onoff" (an LED) | "any"
-    values: tuple[str, ...] = ()
-    unit: str | None = None
+
+def _check(issue: T.Issue | None) -> None:
+    """Refuse a broken type rule (the rules are `semantics.types`, shared with lint)."""
+    if issue is not None:
+        raise LowerError.of(issue)
 
 
 # ------------------------------------------------------------------ lowering
@@ -139,7 +140,8 @@ class Lowerer:
             info = sym.slots[slot]
             if info.type == "bool":
                 return ("truth", slot)
-            raise LowerError("E013", f"'{name}' is {_article(info.type)}, not a condition",
+            raise LowerError("E013", f"'{name}' is {T.describe(_slot_type(info, name))}, not "
+                             "a condition",
                              r.span, _compare_help(name, info.values))
         raise self._undefined(name, r.span)
 
@@ -151,17 +153,26 @@ class Lowerer:
         if ls is None and rs is None:  # a mode compared with true/false
             ls, rs = self._mode_subject(left), self._mode_subject(right)
         if ls is None and rs is not None:
-            left, right, ls, op = right, left, rs, _FLIP[op]
+            left, right, ls, op = right, left, rs, FLIP[op]
         if ls is None:
             return self._fold(left, op, right, e.span)
-        term, vt = ls
-        return self._against(term, vt, op, right, e.span, subject=X.operand_text(left))
+        term, vt, predicate = ls
+        _check(T.ordering(op, vt, e.span))
+        if predicate:  # an LED or a mode: its predicate, or its negation
+            value = isinstance(right, X.Ref) and right.name in vt.values  # ON/OFF first
+            if not value and (self._subject(right) or self._mode_subject(right)):
+                raise LowerError("E013", f"cannot compare {X.operand_text(left)} with "
+                                 f"{X.operand_text(right)}", e.span)
+            _check(T.literal(vt, right, tuple(self.sym.values)))
+            want = right.name == "ON" if vt.kind == "enum" else right.value
+            return term if (want == (op == "==")) else negate(term)
+        return ("cmp", op, term, self._operand(right, vt, e.span))
 
-    def _mode_subject(self, o: Any) -> tuple[Any, VType] | None:
+    def _mode_subject(self, o: Any) -> Subject | None:
         from macoplanner.ir_schema import expr as X
 
         if isinstance(o, X.Ref) and self._is_mode(o.name):
-            return self._mode(o.name, o.span), VType("cond")
+            return self._mode(o.name, o.span), VType("bool", what=f"mode {o.name}"), True
         return None
 
     def _is_mode(self, name: str) -> bool:
@@ -172,8 +183,9 @@ class Lowerer:
             return self.modes.lower(name, span)
         return self.sym.modes[name]
 
-    def _subject(self, o: Any) -> tuple[Any, VType] | None:
-        """(term, type) if the operand reads the state or the action; None for a literal."""
+    def _subject(self, o: Any) -> Subject | None:
+        """(term, type, predicate?) if the operand reads the state, a parameter or the
+        action; None for a literal. An LED's term is its lowered `lit` (predicate)."""
         from macoplanner.ir_schema import expr as X
 
         if isinstance(o, X.ParamRef):
@@ -182,12 +194,12 @@ class Lowerer:
                     raise LowerError("E013", "$value is only defined in toggle and rotate "
                                      "action rules", o.span)
                 aff = (1.0, 0.0) if self.value.kind == "number" else None
-                return ("arg", 1, aff), self.value
+                return ("arg", 1, aff), replace(self.value, what="$value"), False
             if o.name == "$seconds":
                 if not self.seconds:
                     raise LowerError("E013", "$seconds is only defined in wait action rules",
                                      o.span)
-                return ("arg", 2, (1.0, 0.0)), VType("number", unit="s")
+                return ("arg", 2, (1.0, 0.0)), VType("number", unit="s", what="$seconds"), False
             raise LowerError("E010", f"unknown action argument '{o.name}'", o.span,
                              "the action model knows $value and $seconds")
         if not isinstance(o, X.Ref):
@@ -195,72 +207,45 @@ class Lowerer:
         sym = self.sym
         c = sym.controls.get(o.name)
         if c is not None and K.of(c.kind).lamp:
-            return self._led(o.name, o.span), VType("onoff", ("OFF", "ON"))
+            return self._led(o.name, o.span), VType("enum", T.LED_VALUES, what=o.name), True
         slot = sym.slot_of(o.name)
         if slot is not None:
             info = sym.slots[slot]
             aff = (1.0, 0.0) if info.type == "number" else None
-            return ("slot", slot, aff), VType(info.type, info.values, info.unit)
+            return ("slot", slot, aff), _slot_type(info, o.name), False
         return None
 
-    def _against(self, term: Any, vt: VType, op: str, other: Any, span: Any,
-                 subject: str) -> LCond:
+    def _operand(self, o: Any, vt: VType, span: Any, *, assign: bool = False,
+                 delta: bool = False) -> Term:
+        """The other side of a comparison with (or, `assign`, a value written into) something
+        of type `vt`, as a term in `vt`'s unit (`delta`: an amount added, without offset)."""
         from macoplanner.ir_schema import expr as X
 
-        if vt.kind in ("onoff", "cond"):
-            want = self._truth_literal(other, vt, subject, span)
-            if op not in ("==", "!="):
-                raise LowerError("E013", f"'{op}' does not apply to {subject}", span)
-            return term if (want == (op == "==")) else negate(term)
-        if op in ORDERING and vt.kind != "number" and vt.kind != "any":
-            raise LowerError("E013", f"'{op}' applies to numbers only, and {subject} is "
-                             f"{_article(vt.kind)}", span)
-        if isinstance(other, X.Ref) and vt.kind == "enum" and other.name in vt.values:
-            return ("cmp", op, term, ("const", other.name))
-        os_ = self._subject(other)
+        if isinstance(o, X.Ref) and vt.kind == "enum" and o.name in vt.values:
+            return ("const", o.name)  # values have their own namespace (mode STOPPED)
+        os_ = self._subject(o)
         if os_ is not None:
-            oterm, ovt = os_
-            if ovt.kind in ("onoff", "cond"):
-                raise LowerError("E013", f"cannot compare {subject} with "
-                                 f"{X.operand_text(other)}", span)
+            oterm, ovt, predicate = os_
+            if predicate:
+                raise LowerError("E013", f"cannot use {X.operand_text(o)}, a condition, as "
+                                 f"a value of {vt.what}", span)
+            _check(T.compatible(vt, ovt, span, assign=assign))
             if vt.kind == "number" and ovt.kind == "number":
-                oterm = _convert_term(oterm, self.units, ovt.unit, vt.unit, span)
-            elif vt.kind != "any" and ovt.kind != "any" and vt.kind != ovt.kind:
-                raise LowerError("E013", f"cannot compare {subject} ({_article(vt.kind)}) "
-                                 f"with {X.operand_text(other)} ({_article(ovt.kind)})", span)
-            return ("cmp", op, term, oterm)
-        return ("cmp", op, term, ("const", self._literal(other, vt, subject, span)))
-
-    def _literal(self, o: Any, vt: VType, subject: str, span: Any) -> Any:
-        """A literal operand as a constant of the subject's type (units converted)."""
-        from macoplanner.ir_schema import expr as X
-
-        if vt.kind == "enum":
-            if isinstance(o, X.Ref) and o.name in vt.values:
-                return o.name
-            what = X.operand_text(o)
-            raise LowerError("E012", f"'{what}' is not a value of {subject}", span,
-                             _values_help(what, vt.values))
-        if vt.kind == "bool":
-            if isinstance(o, X.BoolLit):
-                return o.value
-            raise LowerError("E013", f"{subject} is a boolean; compare it with true or false",
-                             span)
-        if vt.kind == "number":
-            q = self._quantity(o)
-            if q is None:
-                raise LowerError("E013", f"{subject} is a number; '{X.operand_text(o)}' is "
-                                 "not", span)
-            value, unit = q
-            return self._to_unit(value, unit, vt.unit, span)
-        # "any": the action value of a wildcard action rule (a position or a plain number)
-        if isinstance(o, X.Ref):
-            return o.name
+                return _convert_term(oterm, self.units, ovt.unit, vt.unit, span, delta)
+            return oterm
         q = self._quantity(o)
-        if q is not None and q[1] is None:
-            return q[0]
-        raise LowerError("E013", f"cannot compare {subject} with '{X.operand_text(o)}' in an "
-                         "action rule on several controls", span)
+        if q is not None and isinstance(o, X.Ref):  # a parameter: its nominal value
+            _check(T.compatible(vt, VType("number", unit=q[1], what=o.name), span))
+        else:
+            _check(T.literal(vt, o, tuple(self.sym.values)))
+        if isinstance(o, X.Ref) and q is None:
+            return ("const", o.name)
+        if isinstance(o, X.BoolLit):
+            return ("const", o.value)
+        assert q is not None
+        if vt.kind == "any":
+            return ("const", q[0])
+        return _convert_term(("const", q[0]), self.units, q[1], vt.unit, span, delta)
 
     def _quantity(self, o: Any) -> tuple[float, str | None] | None:
         from macoplanner.ir_schema import expr as X
@@ -271,33 +256,16 @@ class Lowerer:
             return self.sym.params[o.name]
         return None
 
-    def _to_unit(self, value: float, unit: str | None, to: str | None, span: Any) -> float:
-        try:
-            return self.units.convert(value, unit, to)
-        except ValueError as err:
-            raise LowerError("E014", str(err), span) from None
-
-    def _truth_literal(self, o: Any, vt: VType, subject: str, span: Any) -> bool:
-        from macoplanner.ir_schema import expr as X
-
-        if vt.kind == "onoff" and isinstance(o, X.Ref) and o.name in ("ON", "OFF"):
-            return o.name == "ON"
-        if vt.kind == "cond" and isinstance(o, X.BoolLit):
-            return o.value
-        want = "ON or OFF" if vt.kind == "onoff" else "true or false"
-        raise LowerError("E012", f"{subject} compares with {want}, not "
-                         f"'{X.operand_text(o)}'", span)
-
     def _fold(self, left: Any, op: str, right: Any, span: Any) -> LCond:
         """A comparison of two literals (`5 min == 300 s`): decided now."""
         from macoplanner.ir_schema import expr as X
 
         lq, rq = self._quantity(left), self._quantity(right)
         if lq is not None and rq is not None:
-            r = self._to_unit(rq[0], rq[1], lq[1], span)
-            return TRUE if _OPS[op](lq[0], r) else FALSE
+            r = _convert_term(("const", rq[0]), self.units, rq[1], lq[1], span)[1]
+            return TRUE if CMP[op](lq[0], r) else FALSE
         if isinstance(left, X.BoolLit) and isinstance(right, X.BoolLit) and op in ("==", "!="):
-            return TRUE if _OPS[op](left.value, right.value) else FALSE
+            return TRUE if CMP[op](left.value, right.value) else FALSE
         for o in (left, right):
             if isinstance(o, X.Ref) and o.name not in self.sym.values:
                 raise self._undefined(o.name, span)
@@ -316,44 +284,10 @@ class Lowerer:
     def lower_value(self, o: Any, slot: int, delta: bool, span: Any) -> Term:
         """The right-hand side of `set VAR op VALUE` as a term in VAR's type and unit
         (`delta`: the value is added, so a unit's offset does not apply)."""
-        from macoplanner.ir_schema import expr as X
-
         info = self.sym.slots[slot]
-        vt = VType(info.type, info.values, info.unit)
-        if delta and info.type != "number":
-            raise LowerError("E013", f"+= and -= apply to numbers only, and {info.name} is "
-                             f"{_article(info.type)}", span)
-        if info.type == "enum" and isinstance(o, X.Ref) and o.name in info.values:
-            return ("const", o.name)
-        s = self._subject(o)
-        if s is not None:
-            term, ovt = s
-            if ovt.kind in ("onoff", "cond"):
-                raise LowerError("E013", f"cannot set {info.name} to a condition", span)
-            if info.type == "number" and ovt.kind == "number":
-                return _convert_term(term, self.units, ovt.unit, info.unit, span, delta)
-            if ovt.kind == "enum" and info.type == "enum":
-                if not set(ovt.values) <= set(info.values):
-                    extra = sorted(set(ovt.values) - set(info.values))
-                    raise LowerError("E012", f"{', '.join(extra)} "
-                                     f"{'is' if len(extra) == 1 else 'are'} not "
-                                     f"{'a value' if len(extra) == 1 else 'values'} of "
-                                     f"{info.name}", span)
-                return term
-            if ovt.kind == info.type or ovt.kind == "any":
-                return term
-            raise LowerError("E013", f"cannot set {info.name} ({_article(info.type)}) to "
-                             f"{X.operand_text(o)} ({_article(ovt.kind)})", span)
-        if info.type == "number" and delta:
-            q = self._quantity(o)
-            if q is None:
-                raise LowerError("E013", f"{info.name} is a number; '{X.operand_text(o)}' is "
-                                 "not", span)
-            try:
-                return ("const", self.units.convert_delta(q[0], q[1], info.unit))
-            except ValueError as err:
-                raise LowerError("E014", str(err), span) from None
-        return ("const", self._literal(o, vt, info.name, span))
+        vt = _slot_type(info, info.name)
+        _check(T.delta("+=" if delta else "=", vt, span))
+        return self._operand(o, vt, span, assign=True, delta=delta)
 
 
 def _convert_term(term: Term, units: UnitTable, from_unit: str | None, to_unit: str | None,
@@ -365,22 +299,14 @@ def _convert_term(term: Term, units: UnitTable, from_unit: str | None, to_unit: 
     if delta:
         offset = 0.0
     if term[0] == "const":
-        return ("const", scale * term[1] + offset)
+        convert = units.convert_delta if delta else units.convert
+        return ("const", convert(term[1], from_unit, to_unit))
     a, b = term[2] or (1.0, 0.0)
     return (term[0], term[1], (a * scale, b * scale + offset))
 
 
-def _article(kind: str) -> str:
-    return {"enum": "an enum", "bool": "a boolean", "number": "a number", "cond": "a condition",
-            "onoff": "an LED"}.get(kind, "a value")
-
-
-def _values_help(word: str, values: tuple[str, ...]) -> str:
-    from macoplanner.grammar.diagnostics import did_you_mean
-
-    guess = did_you_mean(word, values)
-    listing = ", ".join(values)
-    return f"did you mean '{guess}'? (values: {listing})" if guess else f"values: {listing}"
+def _slot_type(info: SlotInfo, name: str) -> VType:
+    return VType(info.type, info.values, info.unit, info.range, name)  # type: ignore[arg-type]
 
 
 def _compare_help(name: str, values: tuple[str, ...]) -> str | None:
@@ -457,22 +383,68 @@ def pattern_refs(c: LCond) -> frozenset[int]:
     return frozenset(out)
 
 
-# ------------------------------------------------------------------ evaluator 1: Python
+# ------------------------------------------------------------------ the logic, once
+# Every evaluator of lowered trees is produced from these two tables: the comparison
+# operators (their Python symbol and function) and the connectives of Kleene's strong
+# three-valued logic (None = unknown), each with the Python keyword that is its restriction to
+# known values. `eval3` interprets a tree with them; `python_source` generates two-valued code
+# with the keywords, `kleene_source` three-valued code that calls the same functions.
+
+CMP: dict[str, Callable[[Any, Any], bool]] = {
+    "==": operator.eq, "!=": operator.ne, "<": operator.lt, "<=": operator.le,
+    ">": operator.gt, ">=": operator.ge,
+}
+#: the mirror of each comparison: `a op b` is `b FLIP[op] a`
+FLIP = {"==": "==", "!=": "!=", "<": ">", "<=": ">=", ">": "<", ">=": "<="}
+ORDERING = frozenset({"<", "<=", ">", ">="})
+
+
+def not3(v: bool | None) -> bool | None:
+    return None if v is None else not v
+
+
+def and3(*vs: bool | None) -> bool | None:
+    """False if any conjunct is false, else unknown if any is unknown."""
+    if False in vs:
+        return False
+    return None if None in vs else True
+
+
+def or3(*vs: bool | None) -> bool | None:
+    """True if any disjunct is true, else unknown if any is unknown."""
+    if True in vs:
+        return True
+    return None if None in vs else False
+
+
+#: connective → (its Kleene function, the Python keyword of its two-valued restriction)
+CONNECTIVES: dict[str, tuple[Callable[..., bool | None], str]] = {
+    "not": (not3, "not"), "and": (and3, "and"), "or": (or3, "or"),
+}
+_NAMESPACE: dict[str, Any] = {"__builtins__": {"float": float}, "U": UNKNOWN,
+                              **{f"{tag}3": fn for tag, (fn, _) in CONNECTIVES.items()}}
+
+
+# ------------------------------------------------------------------ generated code
 
 
 def _const_src(v: Any) -> str:
-    if isinstance(v, float):
-        if math.isinf(v):
-            return "float('inf')" if v > 0 else "-float('inf')"
-        return repr(v)
+    if isinstance(v, float) and math.isinf(v):
+        return "float('inf')" if v > 0 else "-float('inf')"
     return repr(v)
 
 
+def _read(t: Term) -> str | None:
+    """The state or action value a term reads (None for a constant)."""
+    if t[0] == "const":
+        return None
+    return f"s[{t[1]}]" if t[0] == "slot" else f"A[{t[1]}]"
+
+
 def term_source(t: Term) -> str:
-    tag = t[0]
-    if tag == "const":
+    base = _read(t)
+    if base is None:
         return _const_src(t[1])
-    base = f"s[{t[1]}]" if tag == "slot" else f"A[{t[1]}]"
     aff = t[2]
     if aff is None or aff == (1.0, 0.0):
         return base
@@ -482,31 +454,70 @@ def term_source(t: Term) -> str:
     return f"({base} * {_const_src(scale)} + {_const_src(offset)})"
 
 
-def python_source(c: LCond) -> str:
-    """A Python expression over `s` (state list) and `A` (action context) that is True or
-    False exactly where `eval3` is, on states without unknown values."""
+def _source(c: LCond, three: bool) -> str:
     tag = c[0]
     if tag == "const":
         return "True" if c[1] else "False"
     if tag == "truth":
-        return f"(s[{c[1]}] is True)"
+        known = f"(s[{c[1]}] is True)"
+        return f"(None if s[{c[1]}] is U else {known})" if three else known
     if tag == "pat":
         return f"((A[0] & {1 << c[1]}) != 0)"
     if tag == "cmp":
-        return f"({term_source(c[2])} {c[1]} {term_source(c[3])})"
+        known = f"({term_source(c[2])} {c[1]} {term_source(c[3])})"
+        reads = [r for r in (_read(c[2]), _read(c[3])) if r is not None]
+        if three and reads:
+            return f"(None if {' or '.join(f'{r} is U' for r in reads)} else {known})"
+        return known
+    fn, keyword = CONNECTIVES[tag]
+    args = [_source(x, three) for x in ((c[1],) if tag == "not" else c[1])]
+    if three:
+        return f"{tag}3({', '.join(args)})"
     if tag == "not":
-        return f"(not {python_source(c[1])})"
-    joiner = " and " if tag == "and" else " or "
-    return "(" + joiner.join(python_source(x) for x in c[1]) + ")"
+        return f"(not {args[0]})"
+    return "(" + f" {keyword} ".join(args) + ")"
 
 
-def compile_function(c: LCond) -> Callable[[list[Any], tuple[Any, ...]], bool]:
-    """One lowered condition as a Python function (for conditions met at check time)."""
-    code = f"lambda s, A: {python_source(c)}"
-    return eval(compile(code, "<condition>", "eval"), {"__builtins__": {"float": float}})
+def python_source(c: LCond) -> str:
+    """A Python expression over `s` (state list) and `A` (action context) that is True or
+    False exactly where `eval3` is, on states without unknown values."""
+    return _source(c, False)
 
 
-# ------------------------------------------------------------------ evaluator 2: Kleene
+def kleene_source(c: LCond) -> str:
+    """`python_source` in three-valued logic: None where the value depends on an unknown."""
+    return _source(c, True)
+
+
+def kleene_term_source(t: Term) -> str:
+    r = _read(t)
+    return term_source(t) if r is None else f"(U if {r} is U else {term_source(t)})"
+
+
+def function_sources(conds: Sequence[LCond], terms: Sequence[Term], three: bool) -> list[str]:
+    """`def c{i}(s, A)` for each condition and `def v{i}(s, A)` for each effect value."""
+    tsrc = kleene_term_source if three else term_source
+    return ([f"def c{i}(s, A):\n    return {_source(c, three)}" for i, c in enumerate(conds)]
+            + [f"def v{i}(s, A):\n    return {tsrc(t)}" for i, t in enumerate(terms)])
+
+
+def compile_function(c: LCond, three: bool = False) -> CondFn:
+    """One lowered condition as a Python function (two- or three-valued)."""
+    return compile_functions([c], [], three)[0][0]
+
+
+def compile_functions(conds: Sequence[LCond], terms: Sequence[Term], three: bool
+                      ) -> tuple[list[CondFn], list[CondFn]]:
+    """Conditions and effect values as Python functions, generated as one module (one
+    `compile` for a whole device): two-valued, or three-valued where UNKNOWN propagates."""
+    ns = dict(_NAMESPACE)
+    source = "\n".join(function_sources(conds, terms, three)) + "\n"
+    exec(compile(source, "<conditions>", "exec"), ns)
+    return ([ns[f"c{i}"] for i in range(len(conds))],
+            [ns[f"v{i}"] for i in range(len(terms))])
+
+
+# ------------------------------------------------------------------ the interpreter
 
 
 def term3(t: Term, s: list[Any], A: tuple[Any, ...]) -> Any:
@@ -523,7 +534,9 @@ def term3(t: Term, s: list[Any], A: tuple[Any, ...]) -> Any:
 
 
 def eval3(c: LCond, s: list[Any], A: tuple[Any, ...] = NO_ACTION) -> bool | None:
-    """Kleene's strong three-valued logic: None = depends on an unknown value."""
+    """Kleene's strong three-valued logic: None = depends on an unknown value. The
+    interpreter for conditions met once (goals, verify steps, explorations): the connectives
+    short-circuit as their functions in `CONNECTIVES` define."""
     tag = c[0]
     if tag == "const":
         return c[1]
@@ -536,24 +549,15 @@ def eval3(c: LCond, s: list[Any], A: tuple[Any, ...] = NO_ACTION) -> bool | None
         left, right = term3(c[2], s, A), term3(c[3], s, A)
         if left is UNKNOWN or right is UNKNOWN:
             return None
-        return _OPS[c[1]](left, right)
+        return CMP[c[1]](left, right)
     if tag == "not":
-        v = eval3(c[1], s, A)
-        return None if v is None else not v
-    if tag == "and":
-        result: bool | None = True
-        for x in c[1]:
-            v = eval3(x, s, A)
-            if v is False:
-                return False
-            if v is None:
-                result = None
-        return result
-    result = False
+        return not3(eval3(c[1], s, A))
+    stop = tag == "or"  # the value that decides the connective on its own
+    result: bool | None = not stop
     for x in c[1]:
         v = eval3(x, s, A)
-        if v is True:
-            return True
+        if v is stop:
+            return stop
         if v is None:
             result = None
     return result
