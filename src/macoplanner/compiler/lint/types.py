@@ -226,8 +226,8 @@ class Types:
         elif isinstance(t, X.TargetKind):
             if t.control_kind not in K.KINDS:
                 self.lint.report("E010", t.span, f"unknown control kind '{t.control_kind}'",
-                                 self.lint.suggest(t.control_kind, M.CONTROL_KINDS)
-                                 or f"the kinds are {T.listing(M.CONTROL_KINDS)}")
+                                 self.lint.suggest(t.control_kind, K.KINDS)
+                                 or f"the kinds are {T.listing(list(K.KINDS))}")
             else:
                 kinds = (t.control_kind,)
                 if prim in K.OPERATIONS and prim not in K.KINDS[t.control_kind].actions:
