@@ -19,7 +19,10 @@ two of it.
 - `devices()`, `specs()`: IR (no spans). `spec_texts()`: canonical text with random layout
   noise, own-line and trailing comments and blank lines (`noisy_text` on any canonical text).
 - `conditions(device)`, `patterns(device)`, `primitives(device)`, `ltl_formulas(device)`.
-- `plans(device=None)`, `tasks()`, `check_reports()`; `device_states`, `device_memories`.
+- `plans(device=None)`, `tasks()`, `check_reports()`; `device_states`, `device_memories`:
+  schema-level documents over any names.
+- `fuzz_plans(space)`, `fuzz_cases(space)` over a `PlanSpace(device, compiled)`: the plans
+  `macoplanner fuzz` draws (from `macoplanner.checker.fuzz_strategies`; not redefined here).
 - `manual_texts(device)`: manual files holding every quote where it is cited.
 - `examples(limit)`: the example count for a costly property.
 """
@@ -35,6 +38,10 @@ from typing import Any
 from hypothesis import settings
 from hypothesis import strategies as st
 
+# the fuzzer's plan strategies, re-exported so that the tests draw exactly what fuzz draws
+from macoplanner.checker.fuzz_gen import PlanSpace  # noqa: F401
+from macoplanner.checker.fuzz_strategies import cases as fuzz_cases  # noqa: F401
+from macoplanner.checker.fuzz_strategies import plans as fuzz_plans  # noqa: F401
 from macoplanner.compiler.fmt.printer import format_spec
 from macoplanner.grammar.parser import _lark
 from macoplanner.ir_schema import expr as X

@@ -1,5 +1,6 @@
 """The check path stays light: registering the verbs imports nothing, and a warm `check`
-imports neither pint, z3, networkx, dd nor lark (DESIGN.md §3: heavy imports are lazy)."""
+imports neither pint, z3, networkx, dd, lark nor hypothesis (heavy imports are lazy;
+hypothesis is for the fuzz verb alone)."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ from pathlib import Path
 
 from checker_support import FIXTURES, ROOT
 
-HEAVY = ("pint", "z3", "networkx", "dd", "lark", "torch", "mujoco", "open3d",
+HEAVY = ("pint", "z3", "networkx", "dd", "lark", "torch", "mujoco", "open3d", "hypothesis",
          "macoplanner.grammar.parser", "macoplanner.compiler.ltlf", "macoplanner.ir_schema.model")
 
 PROBE = """
@@ -32,7 +33,7 @@ def _env(tmp: Path) -> dict[str, str]:
 def test_verb_modules_import_nothing_heavy() -> None:
     code = ("import sys; import macoplanner.cli.check, macoplanner.cli.test; "
             "print(sorted(m for m in sys.modules if m.startswith(('pydantic', 'lark', "
-            "'macoplanner.checker.verify', 'macoplanner.ir_schema'))))")
+            "'hypothesis', 'macoplanner.checker.verify', 'macoplanner.ir_schema'))))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "[]"
@@ -56,3 +57,14 @@ def test_warm_check_imports_nothing_heavy(tmp_path: Path) -> None:
     warm = subprocess.run(args, env=_env(tmp_path), capture_output=True, text=True)
     result = json.loads(warm.stdout.strip().splitlines()[-1])
     assert result == {"rc": 1, "heavy": []}, result
+
+
+def test_spec_tests_import_no_hypothesis(tmp_path: Path) -> None:
+    """`test` runs the spec's own tests; generation and shrinking are the fuzz verb's."""
+    code = ("import json, sys; from macoplanner.cli import main; "
+            f"rc = main(['test', {str(FIXTURES)!r}]); "
+            "print(json.dumps([rc, sorted(m for m in sys.modules if m.startswith('hypothesis'))]))")
+    out = subprocess.run([sys.executable, "-c", code], env=_env(tmp_path), capture_output=True,
+                         text=True)
+    rc, loaded = json.loads(out.stdout.strip().splitlines()[-1])
+    assert rc in (0, 1) and loaded == [], out.stderr

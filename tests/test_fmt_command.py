@@ -125,7 +125,7 @@ def _imported_after(code: str, *modules: str) -> list[str]:
 def test_fmt_imports_nothing_heavy() -> None:
     run = ("from macoplanner.cli import main; "
            "main(['fmt', '--check', 'tests/specs/example.maco'])")
-    assert _imported_after(run, "torch", "mujoco", "open3d") == []
+    assert _imported_after(run, "torch", "mujoco", "open3d", "hypothesis") == []
     mine = ("import macoplanner.cli.fmt, macoplanner.ir_schema.graph, "
             "macoplanner.ir_schema.compare")
     assert _imported_after(mine, "networkx", "jsonschema") == []

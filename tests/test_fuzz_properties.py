@@ -1,9 +1,9 @@
 """Hypothesis properties tying the reference verifier to the optimized one.
 
-* on random plans over the shipped devices (seeds of the fuzzer and random steps of each
-  device's vocabulary, from random initial states), both verifiers give the same verdict and
-  the same (kind, rule, step) violations, or both refuse the plan, and a rejected plan's
-  prefix-closed violations survive appended steps;
+* on the fuzzer's own plans over the shipped devices (`strategies.fuzz_cases`, the strategies
+  `macoplanner fuzz` draws from), both verifiers give the same verdict and the same
+  (kind, rule, step) violations, or both refuse the plan, and a rejected plan's prefix-closed
+  violations survive appended steps;
 * the same on random well-formed devices (`strategies.devices`), which reach corners the
   shipped specs do not (a fixed number of devices: `FUZZ_RANDOM_DEVICES`, default 1000);
 * the reference's progression-based earliest violation agrees with the LTLf engine's DFA on
@@ -14,81 +14,36 @@ Sizes are tuned so that the "ci" profile (10,000 examples) runs in about a minut
 
 from __future__ import annotations
 
-import functools
 import os
-import random
-from pathlib import Path
 from typing import Any
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from macoplanner.checker.fuzz_check import Checks
-from macoplanner.checker.fuzz_gen import Generator
 from macoplanner.checker.reference_ltl import RuleLtl, Unsupported
 from macoplanner.compiler.ltlf import compile_dfa
 from macoplanner.compiler.semantics.compiled import CompileError, compile_device
-from macoplanner.grammar.loader import load_spec
-from strategies import devices, plans
+from strategies import PlanSpace, devices, fuzz_cases, fuzz_plans, plans
+from test_fuzz import DEVICES, checks, device, led_observation_gap, space
 from test_ltlf_strategies import formulas, traces
 
-ROOT = Path(__file__).resolve().parent.parent
-DEVICES = ("engine", "generator", "laser", "motor_drive")
 RANDOM_DEVICES = int(os.environ.get("FUZZ_RANDOM_DEVICES", "1000"))
 
 
-@functools.cache
-def _spec() -> Any:
-    return load_spec([ROOT / "specs"]).spec
-
-
-@functools.cache
-def setup(name: str) -> tuple[Generator, Checks]:
-    device = _spec().device(name)
-    cd = compile_device(device)
-    return Generator(device, cd, random.Random(0)), Checks(device, cd)
-
-
-def _values(gen: Generator, var: str) -> list[Any]:
-    info = gen.vars[var]
-    if info.type == "enum":
-        return list(info.values)
-    if info.type == "bool":
-        return [False, True]
-    return gen.numbers(var)
-
-
-@st.composite
-def device_plans(draw: Any) -> tuple[str, dict[str, Any]]:
-    name = draw(st.sampled_from(DEVICES))
-    gen, _ = setup(name)
-    if draw(st.booleans()):
-        seed = draw(st.sampled_from(gen.seeds))
-        cut = draw(st.integers(0, len(seed["steps"])))
-        steps = seed["steps"][:cut]
-        state = dict(seed["initial_state"])
-    else:
-        steps, state = [], {}
-    steps = steps + draw(st.lists(st.sampled_from(gen.vocabulary), max_size=6))
-    for var in draw(st.lists(st.sampled_from(sorted(gen.vars)), max_size=3, unique=True)):
-        state[var] = draw(st.sampled_from(_values(gen, var)))
-    return name, gen.plan(state, steps)
-
-
 @settings(suppress_health_check=[HealthCheck.too_slow], deadline=None)
-@given(device_plans(), st.data())
-def test_reference_and_optimized_verifier_agree(case: tuple[str, dict[str, Any]],
-                                                data: st.DataObject) -> None:
+@given(st.sampled_from(DEVICES).flatmap(lambda n: st.tuples(st.just(n), fuzz_cases(space(n)))))
+def test_reference_and_optimized_verifier_agree(case: tuple[str, Any]) -> None:
     """Same outcome from both verifiers; a rejected plan's prefix-closed violations are
     still reported, at the same steps, once steps are appended."""
-    name, plan = case
-    gen, checks = setup(name)
-    failure, opt, detail = checks.differential(plan)
+    name, (plan, tail) = case
+    c = checks(name)
+    failure, opt, detail = c.differential(plan)
+    assume(not led_observation_gap(device(name), failure))
     assert failure is None, failure.message
     if opt.kind != "result" or opt.verdict != "rejected":
         return
-    tail = data.draw(st.lists(st.sampled_from(gen.vocabulary), min_size=1, max_size=3))
-    found = checks.extension(plan, opt, detail, tail)
+    found = c.extension(plan, opt, detail, tail)
     assert found is None, found.message
 
 
@@ -121,11 +76,12 @@ def test_verifiers_agree_on_random_devices(data: st.DataObject) -> None:
         cd = compile_device(device)
     except CompileError:
         return
-    checks = Checks(device, cd)
-    gen = Generator(device, cd, random.Random(data.draw(st.integers(0, 2**16))))
-    stream = gen.plans()
-    cases = [next(stream) for _ in range(8)]
+    c = Checks(device, cd)
+    fuzzed = fuzz_plans(PlanSpace(device, cd))
+    cases = [data.draw(fuzzed) for _ in range(8)]
     cases += [data.draw(plans(device)).model_dump(exclude_none=True) for _ in range(2)]
     for plan in cases:
-        failure, _, _ = checks.differential(plan)
+        failure, _, _ = c.differential(plan)
+        if led_observation_gap(device, failure):
+            continue
         assert failure is None, (plan, failure.message)

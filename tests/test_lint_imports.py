@@ -1,5 +1,5 @@
-"""`lint` stays light (DESIGN.md §3): it never imports torch, mujoco or open3d, and the clean
-example (enum-only modes) needs no z3."""
+"""`lint` stays light: it never imports torch, mujoco, open3d or hypothesis (the fuzz verb's
+alone), and the clean example (enum-only modes) needs no z3."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 EXAMPLE = Path(__file__).parent / "specs" / "example.maco"
-HEAVY = ("torch", "mujoco", "open3d")
+HEAVY = ("torch", "mujoco", "open3d", "hypothesis")
 
 PROBE = """
 import json, sys

@@ -13,19 +13,23 @@
   changes nothing. Only renamings that round-trip exactly through both verifiers' unit
   conversions are used, so that float rounding is never mistaken for a bug.
 
-A failure is shrunk by delta debugging (ddmin) over the steps, then over the initial state,
-keeping whatever makes the same check fail.
+Each failure has a `key`: the check and what went wrong, without step numbers. The fuzz run
+(`fuzz_run`) shrinks a failing plan with hypothesis while the same key still fails, so that
+a minimal plan shows the same fault as the plan it came from.
 """
 
 from __future__ import annotations
 
 import copy
-import random
-from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.ir_schema import units as U
+
+if TYPE_CHECKING:
+    from macoplanner.checker.reference import RefResult
+    from macoplanner.compiler.semantics.compiled import CompiledDevice
+    from macoplanner.ir_schema.model import Device
 
 PREFIX_CLOSED = frozenset({"precondition", "safety", "parameter", "verify", "fsm"})
 RENAMES = ("s", "min", "h", "ms", "Hz", "kHz", "mHz", "rpm", "mW", "W", "kW", "degC", "K",
@@ -60,9 +64,18 @@ class Failure:
     check: str  # differential | extension | minimality | renaming
     message: str
     plan: Plan
-    still_fails: Callable[[Plan], bool] = field(repr=False)
+    key: tuple[Any, ...]  # the check and the fault, steps left out: what shrinking keeps
     details: dict[str, Any] = field(default_factory=dict)
 
+
+def fault(a: Outcome, b: Outcome) -> tuple[Any, ...]:
+    """How two outcomes differ, step numbers left out (a shrunk plan moves the steps)."""
+    if a.kind != "result" or b.kind != "result":
+        return (a.kind, a.message.partition(":")[0] if a.kind == "crash" else "",
+                b.kind, b.message.partition(":")[0] if b.kind == "crash" else "")
+    pa = {t[:2] for t in a.triples}
+    pb = {t[:2] for t in b.triples}
+    return (a.verdict, b.verdict, tuple(sorted(pa - pb)), tuple(sorted(pb - pa)))
 
 
 def _disagree(opt: Outcome, ref: Outcome) -> bool:
@@ -73,7 +86,7 @@ def _disagree(opt: Outcome, ref: Outcome) -> bool:
 class Checks:
     """Both verifiers of one device and the checks that compare them."""
 
-    def __init__(self, device: Any, cd: Any) -> None:
+    def __init__(self, device: Device, cd: CompiledDevice) -> None:
         from macoplanner.checker.reference import ReferenceVerifier
         from macoplanner.checker.verify import Verifier
 
@@ -98,7 +111,7 @@ class Checks:
         return Outcome("result", r.verdict, frozenset((f.kind, f.rule, f.step)
                                                       for f in r.findings))
 
-    def reference(self, plan: Plan) -> tuple[Outcome, Any]:
+    def reference(self, plan: Plan) -> tuple[Outcome, RefResult | None]:
         from macoplanner.checker.reference import RefInputError, RefSpecError
 
         try:
@@ -113,20 +126,17 @@ class Checks:
 
     # -------------------------------------------------------------- the checks
 
-    def differential(self, plan: Plan) -> tuple[Failure | None, Outcome, Any]:
+    def differential(self, plan: Plan
+                     ) -> tuple[Failure | None, Outcome, RefResult | None]:
         opt = self.optimized(plan)
         ref, detail = self.reference(plan)
         if not _disagree(opt, ref):
             return None, opt, detail
-
-        def still(p: Plan) -> bool:
-            return _disagree(self.optimized(p), self.reference(p)[0])
-
-        msg = difference(opt, ref)
-        return Failure("differential", msg, plan, still,
+        return Failure("differential", difference(opt, ref), plan,
+                       ("differential", *fault(opt, ref)),
                        {"optimized": opt.to_json(), "reference": ref.to_json()}), opt, detail
 
-    def closed(self, plan: Plan, opt: Outcome, detail: Any) -> list[tuple[str, str, int]]:
+    def closed(self, plan: Plan, opt: Outcome, detail: RefResult | None) -> list[tuple[str, str, int]]:
         """The violations of `opt` that no extension of the plan can undo."""
         n = len(plan["steps"])
         out = []
@@ -139,8 +149,8 @@ class Checks:
                     out.append((kind, rule, step))
         return sorted(out, key=lambda t: (t[2], t))
 
-    def extension(self, plan: Plan, opt: Outcome, detail: Any, tail: list[dict[str, Any]]
-                  ) -> Failure | None:
+    def extension(self, plan: Plan, opt: Outcome, detail: RefResult | None,
+                  tail: list[dict[str, Any]]) -> Failure | None:
         closed = self.closed(plan, opt, detail)
         if not closed or not tail:
             return None
@@ -150,33 +160,20 @@ class Checks:
         if not missing:
             return None
         kind, rule, _ = missing[0]
-
-        def still(p: Plan) -> bool:
-            o = self.optimized(p)
-            _, d = self.reference(p)
-            vs = [v for v in self.closed(p, o, d) if v[:2] == (kind, rule)]
-            return bool(vs) and vs[0] not in self.optimized(_extend(p, tail)).triples
-
         return Failure("extension", f"{kind} {rule} at step {missing[0][2]} is no longer "
-                       f"reported once {len(tail)} step(s) are appended", plan, still,
+                       f"reported once {len(tail)} step(s) are appended", plan,
+                       ("extension", kind, rule),
                        {"appended": tail, "optimized": opt.to_json(),
                         "extended": got.to_json()})
 
-    def minimality(self, plan: Plan, opt: Outcome, detail: Any) -> Failure | None:
+    def minimality(self, plan: Plan, opt: Outcome, detail: RefResult | None) -> Failure | None:
         for kind, rule, step in self.closed(plan, opt, detail):
             bad = self._earlier(plan, kind, rule, step)
             if bad is None:
                 continue
-
-            def still(p: Plan, kind: str = kind, rule: str = rule) -> bool:
-                o = self.optimized(p)
-                _, d = self.reference(p)
-                vs = [v for v in self.closed(p, o, d) if v[:2] == (kind, rule)]
-                return bool(vs) and self._earlier(p, kind, rule, vs[0][2]) is not None
-
             return Failure("minimality", f"{kind} {rule} is reported at step {step}, but the "
                            f"plan cut before that step already reports it at step {bad}",
-                           plan, still, {"optimized": opt.to_json()})
+                           plan, ("minimality", kind, rule), {"optimized": opt.to_json()})
         return None
 
     def _earlier(self, plan: Plan, kind: str, rule: str, step: int) -> int | None:
@@ -196,18 +193,10 @@ class Checks:
         got = self.optimized(renamed)
         if got.signature() == opt.signature():
             return None
-
-        def still(p: Plan) -> bool:
-            q = rename(p, self.cd)
-            return q is not None and self.optimized(q).signature() != \
-                self.optimized(p).signature()
-
         return Failure("renaming", "writing the plan's quantities in other units changes the "
-                       f"outcome: {difference(opt, got)}", plan, still,
+                       f"outcome: {difference(opt, got)}", plan, ("renaming", *fault(opt, got)),
                        {"renamed_plan": renamed, "optimized": opt.to_json(),
                         "renamed": got.to_json()})
-
-
 
 
 def _extend(plan: Plan, tail: list[dict[str, Any]]) -> Plan:
@@ -235,7 +224,7 @@ def difference(a: Outcome, b: Outcome) -> str:
 # ------------------------------------------------------------------ unit renaming
 
 
-def rename(plan: Plan, cd: Any) -> Plan | None:
+def rename(plan: Plan, cd: CompiledDevice) -> Plan | None:
     """The plan with every renamable quantity written in another unit (None: nothing to
     rename). Deterministic: the first unit of `RENAMES` that round-trips exactly."""
     out = copy.deepcopy(plan)
@@ -271,7 +260,7 @@ def rename(plan: Plan, cd: Any) -> Plan | None:
     return out if changed else None
 
 
-def _alternative(value: float, unit: str, target: str, cd: Any, skip: str | None
+def _alternative(value: float, unit: str, target: str, cd: CompiledDevice, skip: str | None
                  ) -> tuple[float, str] | None:
     for alt in RENAMES:
         if alt in (unit, skip) or not U.is_unit(alt) or not U.same_dimension(alt, unit):
@@ -304,73 +293,3 @@ def _parse_number(v: Any) -> tuple[float, str | None] | None:
             except ValueError:
                 return None
     return None
-
-
-# ------------------------------------------------------------------ shrinking
-
-
-def shrink(plan: Plan, still_fails: Callable[[Plan], bool], budget: int = 400) -> Plan:
-    """A plan that still fails with as few steps and initial-state entries as delta
-    debugging finds within `budget` checks."""
-    calls = [0]
-
-    def test(p: Plan) -> bool:
-        if calls[0] >= budget:
-            return False
-        calls[0] += 1
-        try:
-            return still_fails(p)
-        except Exception:  # a shrunk plan that breaks the check itself is not kept
-            return False
-
-    steps = _ddmin(plan["steps"], lambda s: test(_with(plan, steps=s)))
-    best = _with(plan, steps=steps)
-    for k in list(best["initial_state"]):
-        trial = _with(best, initial={x: v for x, v in best["initial_state"].items() if x != k})
-        if test(trial):
-            best = trial
-    return best
-
-
-def _with(plan: Plan, steps: list[Any] | None = None,
-          initial: dict[str, Any] | None = None) -> Plan:
-    out = copy.deepcopy(plan)
-    if steps is not None:
-        out["steps"] = copy.deepcopy(steps)
-    if initial is not None:
-        out["initial_state"] = dict(initial)
-    return out
-
-
-def _ddmin(items: list[Any], test: Callable[[list[Any]], bool]) -> list[Any]:
-    """Zeller's ddmin, then single removals until no step can go."""
-    if test([]):
-        return []
-    n = 2
-    while len(items) >= 2:
-        size = -(-len(items) // n)
-        chunks = [items[i:i + size] for i in range(0, len(items), size)]
-        for i, chunk in enumerate(chunks):
-            if test(chunk):
-                items, n = chunk, 2
-                break
-            rest = [x for j, c in enumerate(chunks) if j != i for x in c]
-            if test(rest):
-                items, n = rest, max(n - 1, 2)
-                break
-        else:
-            if n >= len(items):
-                break
-            n = min(len(items), 2 * n)
-    i = 0
-    while i < len(items):
-        trial = items[:i] + items[i + 1:]
-        if test(trial):
-            items = trial
-        else:
-            i += 1
-    return items
-
-
-def sample_tail(vocabulary: list[dict[str, Any]], rng: random.Random) -> list[dict[str, Any]]:
-    return [copy.deepcopy(rng.choice(vocabulary)) for _ in range(rng.randint(1, 3))]

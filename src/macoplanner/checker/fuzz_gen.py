@@ -1,27 +1,26 @@
-"""Plans for `macoplanner fuzz`: the manual's own procedures, then mutations of them.
+"""What `macoplanner fuzz` builds its plans from: the manual's own procedures and one
+device's vocabulary of steps and start-state values (`fuzz_strategies` draws from it).
 
 Seeds are the plans the spec itself vouches for: every procedure instantiated from the state
-of each test that runs it (and from its precondition state, found as lint finds it), every
-test's own steps from its `given` state, and the empty plan. A generated plan is a seed put
-through a few mutations: drop, swap, duplicate or insert a step (inserted steps come from the
-device's action vocabulary), change a step's value (another position, a boundary number, a
-wait around a threshold), change a variable of the initial state (another enum value, a
-flipped boolean, a number on either side of a constant the spec compares it with), truncate,
-or splice two plans. Numbers come from the spec's own thresholds, so that comparisons land
-on both sides of them.
-
-Everything is drawn from one `random.Random`, so a seed fixes the sequence of plans.
+of each test that runs it and from its precondition state (found as lint finds it), every
+test's own steps from its `given` state, and the empty plan. The vocabulary holds every step
+form the device accepts (each primitive on each control; positions by name; knob values from
+the variable's range, just outside it, and the numbers patterns name; waits around the timer
+thresholds; the verify conditions the spec uses) and every start-state form (a variable or a
+control bound to it, an LED observation; numbers as plain numbers or quantities with a unit).
+Numbers come from the spec's own thresholds, so that comparisons land on both sides of them.
+Deliberate mistakes that both verifiers must refuse as input are kept apart (`invalid_*`).
 """
 
 from __future__ import annotations
 
-import copy
-import random
-from collections.abc import Iterator
+import contextlib
 from typing import Any
 
 from macoplanner.compiler.semantics.compiled import CompiledDevice
 from macoplanner.compiler.semantics.linked import LinkedDevice
+from macoplanner.compiler.semantics.patterns import Action
+from macoplanner.compiler.semantics.symtab import ControlInfo
 from macoplanner.compiler.semantics.values import fmt_number
 from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import model as M
@@ -32,26 +31,30 @@ Step = dict[str, Any]
 
 BASE_WAITS = (0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 8.0, 10.0, 15.0, 20.0, 30.0, 60.0, 120.0)
 TIME = "[time]"
+NO_SUCH = "NO_SUCH"
 
 
-class Generator:
-    """Seeds, vocabulary and mutations for one device."""
+class PlanSpace:
+    """Seeds, step vocabulary and start-state values for one device."""
 
-    def __init__(self, device: M.Device, cd: CompiledDevice, rng: random.Random) -> None:
+    def __init__(self, device: M.Device, cd: CompiledDevice) -> None:
         self.device = device
         self.cd = cd
-        self.rng = rng
         self.linked = LinkedDevice(cd)
         self.vars = {s.name: s for s in cd.symbols.slots}
         self.aliases: dict[str, list[str]] = {}
         for c in cd.symbols.controls.values():
-            if c.slot is not None and not c.shows and c.name != cd.symbols.slots[c.slot].name:
+            if (c.slot is not None and c.kind != "led"
+                    and c.name != cd.symbols.slots[c.slot].name):
                 self.aliases.setdefault(cd.symbols.slots[c.slot].name, []).append(c.name)
         self.constants = _constants(device, self.vars)
         self.waits = self._waits()
         self.verifies = self._verifies()
         self.vocabulary = self._vocabulary()
+        self.alternatives = self._alternatives()
+        self.settings = self._settings()
         self.seeds = self._seeds()
+        self.invalid_steps, self.invalid_settings = self._invalid()
 
     # -------------------------------------------------------------- numbers
 
@@ -124,7 +127,7 @@ class Generator:
                     out += [self._rotate(c, v) for v in self.rotate_values(c)]
         return out
 
-    def _angles(self, c: Any) -> list[float]:
+    def _angles(self, c: ControlInfo) -> list[float]:
         """Angles turned on a positional control with a `rotation` range (no setting)."""
         ir = next((x for x in self.device.controls if x.name == c.name), None)
         if ir is None or ir.geometry.rotation is None:
@@ -132,7 +135,7 @@ class Generator:
         lo, hi = ir.geometry.rotation
         return sorted({float(lo), float(hi), (lo + hi) / 2.0})
 
-    def rotate_values(self, c: Any) -> list[float]:
+    def rotate_values(self, c: ControlInfo) -> list[float]:
         """Numbers for a knob (in its value unit): its variable's values, its range and just
         outside it, and the values of the numeric patterns that name it."""
         sym = self.cd.symbols
@@ -152,12 +155,90 @@ class Generator:
                     continue
         return sorted(pool) or [0.0]
 
-    def _rotate(self, c: Any, v: float) -> Step:
+    def _rotate(self, c: ControlInfo, v: float) -> Step:
         step: Step = {"action": "rotate", "target": c.name, "value": v}
         unit = c.value_unit(self.cd.symbols.slots)
         if unit is not None:
             step["unit"] = unit
         return step
+
+    def forms(self, step: Step) -> list[Step]:
+        """The same rotate written the other ways plan.json allows: a quantity string
+        ("25 Hz"), a bare number in the control's own unit, an integer where it is one."""
+        v, unit = step.get("value"), step.get("unit")
+        if step["action"] != "rotate" or isinstance(v, str | bool) or v is None:
+            return []
+        c = self.cd.symbols.controls[step["target"]]
+        out: list[Step] = []
+        base = {"action": "rotate", "target": c.name}
+        if unit is not None:
+            out.append({**base, "value": f"{fmt_number(float(v))} {unit}"})
+            own = c.unit or c.value_unit(self.cd.symbols.slots)
+            if own is not None:
+                with contextlib.suppress(ValueError):
+                    out.append({**base, "value": self.cd.units.convert(float(v), unit, own)})
+        else:
+            out.append({**base, "value": fmt_number(float(v))})
+        if float(v).is_integer():
+            out.append({**step, "value": int(v)})
+        return out
+
+    def _alternatives(self) -> dict[tuple[str, str | None], list[Step]]:
+        """For each (primitive, target): the vocabulary's steps a changed value picks from."""
+        out: dict[tuple[str, str | None], list[Step]] = {}
+        for s in self.vocabulary:
+            out.setdefault((s["action"], s.get("target")), []).append(s)
+        return out
+
+    def _settings(self) -> list[tuple[list[str], list[Any]]]:
+        """Start-state entries: (names that set it, values in every accepted form). A
+        variable is named by itself or a control bound to it; an LED is an observation."""
+        out: list[tuple[list[str], list[Any]]] = []
+        for info in self.cd.symbols.slots:
+            names = [info.name, *self.aliases.get(info.name, ())]
+            if info.type == "enum":
+                values: list[Any] = list(info.values)
+            elif info.type == "bool":
+                values = [False, True]
+            else:
+                values = []
+                for v in self.numbers(info.name):
+                    values.append(v)
+                    if info.unit is not None:
+                        values.append(_doc(v, info.unit))
+                    if v.is_integer():
+                        values.append(int(v))
+            out.append((names, values))
+        for c in self.cd.symbols.controls.values():
+            if c.kind == "led":
+                out.append(([c.name], ["ON", "OFF", True, False]))
+        return out
+
+    def _invalid(self) -> tuple[list[Step], list[tuple[str, Any]]]:
+        """Mistakes either verifier must refuse as input (E103-E105 in the checker): an
+        unknown control, a position that is not one, a number or a unit where a position is
+        due, a knob value that is no number; an unknown name, value or type in the state."""
+        sym = self.cd.symbols
+        steps: list[Step] = [{"action": "press", "target": NO_SUCH}]
+        for c in sym.controls.values():
+            positions = c.positions or (sym.slots[c.slot].values if c.slot is not None else ())
+            if "toggle" in c.actions:
+                steps.append({"action": "toggle", "target": c.name, "value": NO_SUCH})
+                steps.append({"action": "toggle", "target": c.name, "value": 1})
+                if positions:
+                    steps.append({"action": "toggle", "target": c.name,
+                                  "value": positions[0], "unit": "s"})
+            if "rotate" in c.actions and not positions:
+                steps.append({"action": "rotate", "target": c.name, "value": NO_SUCH})
+        states: list[tuple[str, Any]] = [(NO_SUCH, 0)]
+        for s in sym.slots:
+            if s.type == "number":
+                states.append((s.name, NO_SUCH))
+                if s.range is not None:
+                    states.append((s.name, s.range[1] + 1.0))
+            else:
+                states.append((s.name, NO_SUCH if s.type == "enum" else 1))
+        return steps, states
 
     # -------------------------------------------------------------- seeds
 
@@ -175,13 +256,13 @@ class Generator:
         space: StateSpace | None = None
         for proc in d.procedures:
             states = [given(t) for t in d.tests if t.run == proc.name]
-            if not states:
-                space = space or StateSpace(self.cd.symbols)
-                found = minimal_state(self.cd, space, proc.pre)
-                if found is not None:
-                    states.append({self.cd.symbols.slots[i].name: _doc(v, self.cd.symbols
-                                                                       .slots[i].unit)
-                                   for i, v in found[1].items()})
+            space = space or StateSpace(self.cd.symbols)
+            found = minimal_state(self.cd, space, proc.pre)
+            if found is not None:
+                pre = {self.cd.symbols.slots[i].name: _doc(v, self.cd.symbols.slots[i].unit)
+                       for i, v in found[1].items()}
+                if pre not in states:
+                    states.append(pre)
             for g in states:
                 try:
                     x0 = abstract(self.cd, g)
@@ -203,7 +284,7 @@ class Generator:
         return {"device": self.device.name, "initial_state": dict(initial),
                 "steps": list(steps)}
 
-    def step_of(self, a: Any) -> Step:
+    def step_of(self, a: Action) -> Step:
         """A normalized checker action as a plan.json step."""
         if a.primitive == "verify":
             return {"action": "verify", "condition": a.condition}
@@ -215,117 +296,6 @@ class Generator:
                 return self._rotate(self.cd.symbols.controls[a.target], a.value)
             step["value"] = a.value
         return step
-
-    # -------------------------------------------------------------- generation
-
-    def plans(self) -> Iterator[Plan]:
-        """An endless stream of plans: each a seed mutated 0 to 4 times (now and then a plan
-        drawn from the vocabulary alone)."""
-        rng = self.rng
-        while True:
-            if rng.random() < 0.1:
-                base = self.plan(self.random_state(), [rng.choice(self.vocabulary)
-                                                       for _ in range(rng.randint(0, 8))])
-            else:
-                base = copy.deepcopy(rng.choice(self.seeds))
-            for _ in range(rng.choice((0, 1, 1, 2, 2, 3, 4))):
-                base = self.mutate(base)
-            if rng.random() < 0.02:
-                base = self.invalid(base)
-            yield base
-
-    def random_state(self) -> dict[str, Any]:
-        out: dict[str, Any] = {}
-        for _ in range(self.rng.randint(0, 3)):
-            name, value = self.state_change()
-            out[name] = value
-        return out
-
-    def state_change(self) -> tuple[str, Any]:
-        """A variable (now and then named by a control bound to it) and a value for it."""
-        rng = self.rng
-        info = rng.choice(self.cd.symbols.slots)
-        name = info.name
-        aliases = self.aliases.get(name)
-        if aliases and rng.random() < 0.2:
-            name = rng.choice(aliases)
-        if info.type == "enum":
-            return name, rng.choice(info.values)
-        if info.type == "bool":
-            return name, rng.random() < 0.5
-        v = rng.choice(self.numbers(info.name))
-        return name, _doc(v, info.unit) if rng.random() < 0.3 else v
-
-    def invalid(self, plan: Plan) -> Plan:
-        """A mistake either verifier must refuse as input (E103-E105 in the checker)."""
-        rng = self.rng
-        sym = self.cd.symbols
-        steps: list[Step] = plan["steps"]
-        kind = rng.choice(("control", "position", "range", "unit"))
-        if kind == "control":
-            steps.insert(rng.randint(0, len(steps)), {"action": "press", "target": "NO_SUCH"})
-        elif kind == "position":
-            toggles = [c for c in sym.controls.values() if "toggle" in c.actions]
-            if toggles:
-                c = rng.choice(toggles)
-                steps.insert(rng.randint(0, len(steps)),
-                             {"action": "toggle", "target": c.name, "value": "NO_SUCH"})
-        elif kind == "range":
-            nums = [s for s in sym.slots if s.type == "number" and s.range is not None]
-            if nums:
-                s = rng.choice(nums)
-                plan["initial_state"][s.name] = s.range[1] + 1.0
-        else:
-            toggles = [c for c in sym.controls.values() if "toggle" in c.actions]
-            if toggles:
-                c = rng.choice(toggles)
-                pos = c.positions or (sym.slots[c.slot].values if c.slot is not None else ())
-                if pos:
-                    steps.insert(rng.randint(0, len(steps)), {
-                        "action": "toggle", "target": c.name, "value": pos[0], "unit": "s"})
-        return plan
-
-    def mutate(self, plan: Plan) -> Plan:
-        rng = self.rng
-        steps: list[Step] = plan["steps"]
-        kind = rng.choice(("drop", "swap", "duplicate", "insert", "insert", "value", "state",
-                           "state", "truncate", "splice", "append"))
-        if kind == "state":
-            name, value = self.state_change()
-            plan["initial_state"][name] = value
-        elif kind in ("insert", "append") or not steps:
-            i = len(steps) if kind == "append" else rng.randint(0, len(steps))
-            steps.insert(i, copy.deepcopy(rng.choice(self.vocabulary)))
-        elif kind == "drop":
-            steps.pop(rng.randrange(len(steps)))
-        elif kind == "swap":
-            i, j = rng.randrange(len(steps)), rng.randrange(len(steps))
-            steps[i], steps[j] = steps[j], steps[i]
-        elif kind == "duplicate":
-            i = rng.randrange(len(steps))
-            steps.insert(i, copy.deepcopy(steps[i]))
-        elif kind == "truncate":
-            del steps[rng.randint(0, len(steps)):]
-        elif kind == "splice":
-            other = rng.choice(self.seeds)["steps"]
-            cut = rng.randint(0, len(steps))
-            steps[cut:] = copy.deepcopy(other[rng.randint(0, len(other)):])
-        else:
-            i = rng.randrange(len(steps))
-            steps[i] = self.revalue(steps[i])
-        return plan
-
-    def revalue(self, step: Step) -> Step:
-        """The same primitive on the same control with another value."""
-        rng = self.rng
-        if step["action"] == "wait":
-            return {"action": "wait", "seconds": rng.choice(self.waits)}
-        if step["action"] == "verify":
-            return {"action": "verify", "condition": rng.choice(self.verifies)}
-        same = [s for s in self.vocabulary if s["action"] == step["action"]
-                and s.get("target") == step.get("target")]
-        return copy.deepcopy(rng.choice(same)) if same else step
-
 
 def _doc(v: Any, unit: str | None) -> Any:
     if isinstance(v, float) and unit is not None:

@@ -1,14 +1,15 @@
 """`macoplanner fuzz --specs DIR [--device NAME] [--examples N] [--seed S] [-o OUTDIR]
 [--format human|json]`: differential fuzzing of the verifier against the reference semantics.
 
-For each device, N plans (`fuzz_gen`: the manual's procedures from their test and
-precondition states, then mutations) are checked by the optimized verifier and by the
-independent reference verifier (`reference`), and the optimized verifier's prefix-closure,
-earliest-step minimality and unit-renaming invariance are checked on the way (`fuzz_check`).
-Every failure is counted and shrunk to a minimal plan (delta debugging); each distinct minimal
-plan (up to `MAX_KEPT` per device and check) is written to OUTDIR as `<device>-<n>.plan.json`
-(a plan `macoplanner check` accepts as input) with `<device>-<n>.json` beside it (what
-differed, and the plan before shrinking). The same seed gives the same plans.
+For each device, hypothesis draws N plans (`checker.fuzz_strategies`: the manual's procedures
+from their test and precondition states, then mutations), which are checked by the optimized
+verifier and by the independent reference verifier (`reference`), and the optimized
+verifier's prefix-closure, earliest-step minimality and unit-renaming invariance are checked
+on the way (`fuzz_check`). Every failure is counted and shrunk by hypothesis to a minimal plan
+(`checker.fuzz_run`); each distinct minimal plan (up to `MAX_KEPT` per device and check) is
+written to OUTDIR as `<device>-<n>.plan.json` (a plan `macoplanner check` accepts as input)
+with `<device>-<n>.json` beside it (what differed, and the plan before shrinking). The same
+seed gives the same plans.
 
 Exit 0: no failure; 1: failures (written to OUTDIR); 2: the specs cannot be used or a device
 is unknown; 3: internal error. Only argparse is imported at module level.
@@ -20,9 +21,6 @@ import argparse
 from typing import Any
 
 EXIT_OK, EXIT_FAIL, EXIT_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
-#: Failures shrunk and written per device and check; later ones are counted, not written
-#: (a badly broken verifier fails on most plans, and each shrink costs hundreds of checks).
-MAX_KEPT = 25
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -65,6 +63,7 @@ def _run(args: argparse.Namespace) -> int:
     import sys
     import time
 
+    from macoplanner.checker.fuzz_run import fuzz_device
     from macoplanner.compiler.semantics.compiled import CompileError, compile_device
     from macoplanner.grammar.diagnostics import render_human
     from macoplanner.grammar.loader import load_spec
@@ -104,75 +103,6 @@ def _run(args: argparse.Namespace) -> int:
     return EXIT_FAIL if any(r["failures"] for r in reports) else EXIT_OK
 
 
-def fuzz_device(device: Any, cd: Any, examples: int, seed: int) -> dict[str, Any]:
-    """Fuzz one device; returns its report (failures shrunk, in `kept`)."""
-    import random
-
-    from macoplanner.checker.fuzz_check import Checks, sample_tail, shrink
-    from macoplanner.checker.fuzz_gen import Generator
-
-    rng = random.Random(f"{seed}:{device.name}")
-    gen = Generator(device, cd, rng)
-    checks = Checks(device, cd)
-    counts = {"plans": 0, "accepted": 0, "rejected": 0, "input": 0, "spec": 0}
-    ran = {"differential": 0, "extension": 0, "minimality": 0, "renaming": 0}
-    failed = dict.fromkeys(ran, 0)
-    shrunk = dict.fromkeys(ran, 0)
-    kept: list[dict[str, Any]] = []
-    stream = gen.plans()
-    for _ in range(examples):
-        plan = next(stream)
-        counts["plans"] += 1
-        found = []
-        fail, opt, detail = checks.differential(plan)
-        ran["differential"] += 1
-        if fail is not None:
-            found.append(fail)
-        else:
-            key = opt.verdict if opt.kind == "result" else opt.kind
-            counts[key or "input"] += 1
-            if opt.kind == "result":
-                renamed = checks.renaming(plan, opt)
-                if renamed is not False:
-                    ran["renaming"] += 1
-                    found.append(renamed)
-                if opt.verdict == "rejected":
-                    ran["extension"] += 1
-                    ran["minimality"] += 1
-                    found.append(checks.extension(plan, opt, detail,
-                                                  sample_tail(gen.vocabulary, rng)))
-                    found.append(checks.minimality(plan, opt, detail))
-        for f in found:
-            if f is None or f is False:
-                continue
-            failed[f.check] += 1
-            if (sum(1 for k in kept if k["check"] == f.check) >= MAX_KEPT
-                    or shrunk[f.check] >= 4 * MAX_KEPT):
-                continue
-            shrunk[f.check] += 1
-            small = shrink(f.plan, f.still_fails)
-            if any(k["check"] == f.check and k["plan"] == small for k in kept):
-                continue  # the same minimal plan again: one file is enough
-            details = _details(checks, f, small)
-            message = details.pop("difference", f.message)
-            kept.append({"check": f.check, "message": message, "plan": small,
-                         "original_plan": f.plan, "details": details})
-    return {"device": device.name, **counts, "checks": ran, "failed": failed,
-            "failures": sum(failed.values()), "kept": kept}
-
-
-def _details(checks: Any, f: Any, small: dict[str, Any]) -> dict[str, Any]:
-    """The details of a failure, recomputed on the shrunk plan where that is cheap."""
-    from macoplanner.checker.fuzz_check import difference
-
-    out = dict(f.details)
-    if f.check == "differential":
-        opt, ref = checks.optimized(small), checks.reference(small)[0]
-        out["optimized"], out["reference"] = opt.to_json(), ref.to_json()
-        out["difference"] = difference(opt, ref)
-    return out
-
-
 def _write(reports: list[dict[str, Any]], folder: str) -> list[str]:
     import json
     from pathlib import Path
@@ -196,6 +126,8 @@ def _write(reports: list[dict[str, Any]], folder: str) -> list[str]:
 
 
 def _human(reports: list[dict[str, Any]], written: list[str]) -> str:
+    from macoplanner.checker.fuzz_run import MAX_KEPT
+
     lines = []
     for r in reports:
         checks = ", ".join(f"{k} {r['checks'][k] - r['failed'][k]}/{r['checks'][k]}"
