@@ -305,6 +305,14 @@ def test_spec_tests_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert dev["coverage"]["percent"] == 100.0
 
 
+def test_spec_tests_of_an_unknown_device_are_unusable_input(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """Selecting no test is never "0 passed": a device the specs lack is exit 2."""
+    assert main(["test", str(FIXTURES / "motor_drive.maco"), "--device", "nosuch"]) == 2
+    err = capsys.readouterr().err
+    assert "no device 'nosuch'" in err and "motor_drive" in err
+
+
 SPEC_WITH_TESTS = """
 device t {
   state a: enum {P, Q} = P

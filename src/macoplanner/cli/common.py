@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from enum import IntEnum
+from typing import Any
 
 from macoplanner.grammar.diagnostics import UnusableInput, render_human, render_json, render_sarif
 
@@ -73,3 +74,28 @@ def run_verb(args: argparse.Namespace) -> int:
     except Exception as e:  # a bug: exit 3, never a verdict
         report_internal(e)
         return ExitCode.INTERNAL
+
+
+def compiled_devices(paths: Sequence[str], selected: Sequence[str] | None) -> Iterator[Any]:
+    """(device IR, compiled device) for each device of the specs at `paths`, or of those named
+    in `selected`; a spec that cannot be loaded or compiled, or a name the specs lack, is
+    unusable input."""
+    from macoplanner.compiler.semantics.cache import UnknownDevice
+    from macoplanner.compiler.semantics.compiled import CompileError, compile_device
+    from macoplanner.grammar.diagnostics import SpecError
+    from macoplanner.grammar.loader import load_spec
+
+    result = load_spec(list(paths))
+    if not result.ok:
+        raise result.error()
+    names = [d.name for d in result.spec.devices]
+    for n in selected or ():
+        if n not in names:
+            raise UnknownDevice(n, names, list(paths))
+    for device in result.spec.devices:
+        if selected and device.name not in selected:
+            continue
+        try:
+            yield device, compile_device(device)
+        except CompileError as e:
+            raise SpecError(e.diagnostics, result.sources()) from None

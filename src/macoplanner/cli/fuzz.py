@@ -21,7 +21,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from macoplanner.cli.common import ExitCode, UsageError, add_format
+from macoplanner.cli.common import ExitCode, UsageError, add_format, compiled_devices
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -43,28 +43,12 @@ def run(args: argparse.Namespace) -> int:
     import time
 
     from macoplanner.checker.fuzz_run import fuzz_device
-    from macoplanner.compiler.semantics.cache import UnknownDevice
-    from macoplanner.compiler.semantics.compiled import CompileError, compile_device
-    from macoplanner.grammar.diagnostics import SpecError, json_text
-    from macoplanner.grammar.loader import load_spec
+    from macoplanner.grammar.diagnostics import json_text
 
     if args.examples < 0:
         raise UsageError("--examples must be 0 or more")
-    result = load_spec(args.specs)
-    if not result.ok:
-        raise result.error()
-    names = [d.name for d in result.spec.devices]
-    for n in args.device or ():
-        if n not in names:
-            raise UnknownDevice(n, names, args.specs)
     reports = []
-    for device in result.spec.devices:
-        if args.device and device.name not in args.device:
-            continue
-        try:
-            cd = compile_device(device)
-        except CompileError as e:
-            raise SpecError(e.diagnostics, result.sources()) from None
+    for device, cd in compiled_devices(args.specs, args.device):
         start = time.perf_counter()
         rep = fuzz_device(device, cd, args.examples, args.seed)
         rep["seconds"] = round(time.perf_counter() - start, 2)

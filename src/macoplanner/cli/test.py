@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from macoplanner.cli.common import ExitCode, add_format
+from macoplanner.cli.common import ExitCode, add_format, compiled_devices
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -28,23 +28,11 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from macoplanner.checker.testrun import run_device
-    from macoplanner.compiler.semantics.compiled import CompileError, compile_device
     from macoplanner.compiler.semantics.linked import LinkedDevice
-    from macoplanner.grammar.diagnostics import SpecError, json_text
-    from macoplanner.grammar.loader import load_spec
+    from macoplanner.grammar.diagnostics import json_text
 
-    result = load_spec(args.paths)
-    if not result.ok:
-        raise result.error()
-    runs = []
-    for device in result.spec.devices:
-        if args.device and device.name not in args.device:
-            continue
-        try:
-            cd = compile_device(device)
-        except CompileError as e:
-            raise SpecError(e.diagnostics, result.sources()) from None
-        runs.append(run_device(LinkedDevice(cd), device))
+    runs = [run_device(LinkedDevice(cd), device)
+            for device, cd in compiled_devices(args.paths, args.device)]
     threshold = args.coverage_threshold
     if args.format == "json":
         sys.stdout.write(json_text(_json(runs, threshold)))
