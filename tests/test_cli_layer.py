@@ -92,7 +92,7 @@ def test_input_errors_derive_from_the_one_base() -> None:
 def test_no_other_input_error_classes() -> None:
     found = set()
     for path in sorted(PKG.rglob("*.py")):
-        if path.parent.name == "checker" and path.name.startswith("reference"):
+        if path.parent == PKG / "checker" / "reference":
             continue
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ClassDef) and SYNONYM.search(node.name):

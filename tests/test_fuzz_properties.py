@@ -6,8 +6,8 @@
   prefix-closed violations survive appended steps;
 * the same on random well-formed devices (`strategies.devices`), which reach corners the
   shipped specs do not (a fixed number of devices: `FUZZ_RANDOM_DEVICES`, default 1000);
-* the reference's progression-based earliest violation agrees with the LTLf engine's DFA on
-  random formulas and traces (past operators included).
+* the reference's earliest violation (and whether it is doomed) agrees with the LTLf engine's
+  DFA on random formulas and traces (past operators included).
 
 Sizes are tuned so that the "ci" profile (10,000 examples) runs in about a minute and a half.
 """
@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 
 from macoplanner.checker.fuzz_check import Checks
 from macoplanner.checker.fuzz_gen import Generator
-from macoplanner.checker.reference_ltl import RuleLtl, Unsupported
+from macoplanner.checker.reference import LtlRule, Unsupported
 from macoplanner.compiler.ltlf import compile_dfa
 from macoplanner.compiler.semantics.compiled import CompileError, compile_device
 from macoplanner.grammar.loader import load_spec
@@ -93,19 +93,18 @@ def test_reference_and_optimized_verifier_agree(case: tuple[str, dict[str, Any]]
 
 
 @given(formulas(max_depth=4), traces(max_size=8), st.booleans())
-def test_progression_agrees_with_the_dfa(f: Any, trace: list[frozenset[str]],
-                                         complete: bool) -> None:
+def test_earliest_violation_agrees_with_the_dfa(f: Any, trace: list[frozenset[str]],
+                                                complete: bool) -> None:
     try:
-        ref = RuleLtl(f)
+        ref = LtlRule(f)
     except Unsupported:  # past over future: not used by the reference verifier
         return
     d = compile_dfa(f)
-    if complete:
-        assert ref.violation(trace, True) == d.earliest_violation(trace)
-    else:
-        states = d.run(trace)
-        doomed = next((i for i, q in enumerate(states) if d.is_dead(q)), None)
-        assert ref.violation(trace, False) == doomed
+    states = d.run(trace)
+    doomed = next((i for i, q in enumerate(states) if d.is_dead(q)), None)
+    pos = d.earliest_violation(trace) if complete else doomed
+    want = None if pos is None else (pos, pos == doomed)
+    assert ref.violation(trace, complete) == want
 
 
 @settings(max_examples=RANDOM_DEVICES, deadline=None, database=None,

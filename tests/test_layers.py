@@ -2,8 +2,9 @@
 
 ir_schema ← grammar ← compiler ← checker ← planner_bridge, sim ← cli. A module imports only
 its own layer and those below it; `planner_bridge` and `sim` do not import each other; lark is
-imported only in `grammar/`; the reference verifier (`checker/reference*`) imports nothing of
-the package but `ir_schema` (and the LTLf reference evaluator it reuses).
+imported only in `grammar/`; the reference verifier (`checker/reference/`) imports nothing of
+the package but `ir_schema` (and the LTLf reference evaluator it reuses), except for the
+spec's parsers in `checker/reference/parsing.py`.
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ SOURCES = sorted(PKG.rglob("*.py"))
 # Still re-parsing rule and condition text after loading (to be removed as they stop):
 # strict, so each entry fails the suite once its module is fixed.
 PENDING_LARK = {"compiler/fmt/printer.py", "compiler/ltlf/parser.py"}
-PENDING_REFERENCE = {"checker/reference.py"}
+PENDING_REFERENCE = {"checker/reference/parsing.py"}
 
 
 def _cases(paths: list[Path], pending: set[str]) -> list[object]:
@@ -92,8 +93,7 @@ def test_lark_only_in_grammar(path: Path) -> None:
     assert not lark, f"lark is imported outside grammar/: {lark}"
 
 
-REFERENCE = sorted((PKG / "checker").glob("reference*.py")) + sorted(
-    (PKG / "checker" / "reference").rglob("*.py"))
+REFERENCE = sorted((PKG / "checker" / "reference").rglob("*.py"))
 
 
 @pytest.mark.parametrize("path", _cases(REFERENCE, PENDING_REFERENCE))

@@ -1,4 +1,4 @@
-"""The reference verifier's reading of a device: names, values, conditions, patterns, units.
+"""The reference verifier's reading of a device: names, values, limits, conditions, patterns.
 
 Written from docs/spec-language.md against the IR only (no symbol table, no lowered trees, no
 unit tables of the checker): a state is a dict from variable name to value (enum values as
@@ -13,6 +13,9 @@ at the moment they are compared.
   one); a mode is its predicate, compared with true/false or used alone.
 * A parameter name stands for its nominal value; a plain number takes the unit of what it is
   compared with or assigned to.
+* Every number a variable takes must lie in its range, in the range of a knob bound to it (in
+  the variable's unit) and in the interval, widened by the tolerance, of every parameter `for`
+  it: the limits, each reported under its own name.
 * An action pattern holds at a step whose action matches it: same primitive, target by name,
   `*` (any control) or `any KIND`, value by position, `*`, or number after unit conversion.
 """
@@ -21,14 +24,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import kinds as K
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema import units as U
 
-State = dict[str, Any]
+Value = str | bool | float
+State = dict[str, Value]  # variable name -> enum value name, boolean, or number in its unit
+Operand = X.Quantity | X.Ref | X.BoolLit | X.ParamRef
 
 
 class RefError(Exception):
@@ -42,7 +46,7 @@ class Var:
     values: tuple[str, ...]
     unit: str | None
     range: tuple[float, float] | None
-    default: Any
+    default: Value | None
 
 
 @dataclass(frozen=True)
@@ -55,7 +59,7 @@ class Act:
     value: str | float | None = None
     unit: str | None = None
     seconds: float | None = None
-    condition: Any = None  # verify: the parsed expression
+    condition: X.Expr | None = None  # verify: the parsed expression
 
 
 def convert(value: float, src: str | None, dst: str | None, delta: bool = False) -> float:
@@ -92,7 +96,7 @@ class Model:
                                         float(c.range[0]))
 
     @staticmethod
-    def _default(s: M.StateVar) -> Any:
+    def _default(s: M.StateVar) -> Value | None:
         d = s.default
         if s.type == "enum":
             return d.name if isinstance(d, X.Ref) else (s.values[0] if s.values else None)
@@ -131,9 +135,36 @@ class Model:
             return self.vars[v].unit
         return c.geometry.rotation_unit if c.geometry.rotation is not None else None
 
+    def limits(self, var: str) -> list[tuple[str, float, float]]:
+        """(name reported, low, high) of every limit on the numeric variable `var`, in its
+        unit: its range, a bound knob's range where it differs, each parameter for it."""
+        info = self.vars[var]
+        out: list[tuple[str, float, float]] = []
+        if info.range is not None:
+            out.append((var, info.range[0], info.range[1]))
+        for c in self.device.controls:
+            if c.range is None or c.name == var or self.setting(c.name) != var:
+                continue
+            lo, hi = (convert(b, c.unit or info.unit, info.unit) for b in c.range)
+            if info.range != (lo, hi):
+                out.append((c.name, lo, hi))
+        for p in self.device.parameters:
+            if p.applies_to is None or self.setting(p.applies_to) != var:
+                continue
+            unit = p.unit or info.unit
+            tol = 0.0
+            if p.tolerance is not None:
+                tol = convert(p.tolerance.value, p.tolerance.unit or unit, unit, delta=True)
+            lo, hi = (convert(b, unit, info.unit) for b in (p.interval[0] - tol,
+                                                            p.interval[1] + tol))
+            out.append((p.name, min(lo, hi), max(lo, hi)))
+        return out
+
     # -------------------------------------------------------------- conditions
 
-    def holds(self, e: Any, x: State, act: Act | None = None) -> bool:
+    def holds(self, e: X.Expr, x: State, act: Act | None = None) -> bool:
+        """Whether `e` holds in state x with the step's action `act` (None: no action, as at
+        the terminal position or for an automatic transition)."""
         if isinstance(e, X.BoolLit):
             return e.value
         if isinstance(e, X.Not):
@@ -172,17 +203,17 @@ class Model:
             if lk != "number" or rk != "number":
                 raise RefError(f"cannot compare {X.to_text(e)}")
             if self._reads_state(e.right) and not self._reads_state(e.left):
-                return _apply(op, convert(lv, lu, ru), rv)  # the constant takes the unit
-            return _apply(op, lv, convert(rv, ru, lu))
+                return _numbers(op, convert(lv, lu, ru), rv)  # the constant takes the unit
+            return _numbers(op, lv, convert(rv, ru, lu))
         if op not in ("==", "!="):
             raise RefError(f"'{op}' needs numbers: {X.to_text(e)}")
         return (lv == rv) == (op == "==")
 
-    def _reads_state(self, o: Any) -> bool:
+    def _reads_state(self, o: Operand) -> bool:
         return isinstance(o, X.Ref) and self.setting(o.name) is not None
 
-    def operand(self, o: Any, x: State, act: Act | None, other: Any = None
-                ) -> tuple[str, Any, str | None]:
+    def operand(self, o: Operand, x: State, act: Act | None, other: Operand | None = None
+                ) -> tuple[str, Value, str | None]:
         """(kind, value, unit): kind number | name | bool."""
         if isinstance(o, X.Quantity):
             return "number", float(o.value), o.unit
@@ -211,7 +242,7 @@ class Model:
             return "number", float(p.nominal.value), p.nominal.unit or p.unit
         return "name", name, None  # an enum value or position
 
-    def _is_value_of(self, name: str, other: Any) -> bool:
+    def _is_value_of(self, name: str, other: Operand | None) -> bool:
         """`STOPPED` in `engine == STOPPED` is engine's value, even if a mode is so named."""
         if not isinstance(other, X.Ref):
             return False
@@ -221,7 +252,7 @@ class Model:
         c = self.controls.get(other.name)
         return c is not None and K.of(c.kind).lamp and name in ("ON", "OFF")
 
-    def _argument(self, name: str, act: Act | None) -> tuple[str, Any, str | None]:
+    def _argument(self, name: str, act: Act | None) -> tuple[str, Value, str | None]:
         if act is None:
             raise RefError(f"{name} outside an action")
         if name == "$seconds":
@@ -235,6 +266,7 @@ class Model:
     # -------------------------------------------------------------- patterns
 
     def matches(self, p: X.Pattern, a: Act) -> bool:
+        """Toggling and rotating to a position are the same setting: either pattern matches."""
         setting = {"toggle", "rotate"}
         same_setting = {p.primitive, a.primitive} <= setting and isinstance(a.value, str)
         if p.primitive != a.primitive and not same_setting:
@@ -262,6 +294,6 @@ class Model:
         return close(want, float(a.value))
 
 
-def _apply(op: str, a: float, b: float) -> bool:
+def _numbers(op: str, a: float, b: float) -> bool:
     return {"==": a == b, "!=": a != b, "<": a < b, "<=": a <= b, ">": a > b,
             ">=": a >= b}[op]
