@@ -70,9 +70,10 @@ class LtlRule:
     def __init__(self, formula: ast.Formula) -> None:
         self.formula = formula
         self.nnf = nnf(formula)
-        subs = list(dict.fromkeys(ast.subformulas(formula)))
+        subs = list(ast.subformulas(formula))  # each once, children before parents
         self.atoms = [f for f in subs if isinstance(f, ast.Atom)]
-        self.past = _post_order([f for f in subs if isinstance(f, _PAST)])
+        inside_past = {g for f in subs if isinstance(f, _PAST) for g in ast.subformulas(f)}
+        self.past = [f for f in subs if f in inside_past]
         texts = sorted({a.text for a in self.atoms})
         self.letters = [frozenset(c) for n in range(len(texts) + 1)
                         for c in itertools.combinations(texts, n)]
@@ -244,18 +245,3 @@ def progress(f: ast.Formula, letter: Letter, pv: PastValues) -> Clauses:
 def _both(x: Clauses, y: Clauses) -> Clauses:
     """Conjunction: a clause of each."""
     return frozenset(a | b for a in x for b in y)
-
-
-def _post_order(roots: list[ast.Formula]) -> list[ast.Formula]:
-    """Every subformula of `roots`, each once, children before parents."""
-    out: list[ast.Formula] = []
-
-    def visit(f: ast.Formula) -> None:
-        for c in f.children:
-            visit(c)
-        if f not in out:
-            out.append(f)
-
-    for r in roots:
-        visit(r)
-    return out

@@ -51,6 +51,8 @@ class Move:
 
 @dataclass
 class RefResult:
+    """What the reference found; `ltl` and `states` also feed fuzz's prefix-closure checks."""
+
     violations: dict[tuple[str, str], int] = field(default_factory=dict)  # earliest step
     stopped: int | None = None  # the step whose precondition failed
     ltl: dict[str, tuple[int, bool]] = field(default_factory=dict)  # rule -> (position, doomed)
@@ -100,16 +102,12 @@ class ReferenceVerifier:
             self.check_safety(res, x, act, k)
             self.check_verify(res, x, act, k)
             setting = self.setting_written(act)
-            if setting is not None:
-                self.check_limits(res, [setting[0]], {setting[0]: setting[1]}, k)
+            self.check_limits(res, list(setting), setting, k)
             if failed:
                 res.stopped = k
                 break
-            base = dict(x)
-            if setting is not None:
-                base[setting[0]] = setting[1]
             effects = [e for a in rules for e in a.effects]
-            after, written = self.apply(effects, x, base, act)
+            after, written = self.apply(effects, x, {**x, **setting}, act)
             self.check_limits(res, written, after, k)
             step_moves = [Move(x, after, act)] + self.autos(res, after, k)
             moves.append(step_moves)
@@ -120,15 +118,16 @@ class ReferenceVerifier:
         self.check_rules(res, acts)
         return res
 
-    def setting_written(self, act: Act) -> tuple[str, Value] | None:
-        """The built-in setting of toggle/rotate: a position sets an enum variable, a number
-        a numeric one (an angle turned on a positional control sets nothing)."""
+    def setting_written(self, act: Act) -> State:
+        """The built-in setting of toggle/rotate ({} or {var: value}): a position sets an enum
+        variable, a number a numeric one (an angle turned on a positional control sets
+        nothing)."""
         if act.primitive not in ("toggle", "rotate") or act.value is None:
-            return None
+            return {}
         var = self.m.setting(act.target or "")
         if var is None or isinstance(act.value, str) != (self.m.vars[var].type == "enum"):
-            return None
-        return var, act.value
+            return {}
+        return {var: act.value}
 
     def apply(self, effects: list[M.Effect], x: State, base: State, act: Act | None
               ) -> tuple[State, list[str]]:
