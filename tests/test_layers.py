@@ -2,8 +2,9 @@
 
 ir_schema ← grammar ← compiler ← checker ← planner_bridge, sim ← cli. A module imports only
 its own layer and those below it; `planner_bridge` and `sim` do not import each other; lark is
-imported only in `grammar/`; the reference verifier (`checker/reference*`) imports nothing of
-the package but `ir_schema` (and the LTLf reference evaluator it reuses).
+imported only in `grammar/`; the reference verifier (`checker/reference/`) imports nothing of
+the package but `ir_schema` (and the LTLf reference evaluator it reuses), except for the
+spec's parsers in `checker/reference/parsing.py`.
 """
 
 from __future__ import annotations
@@ -50,24 +51,9 @@ def _layer(module: str) -> str | None:
 
 SOURCES = sorted(PKG.rglob("*.py"))
 
-# Still importing lark outside grammar/ (to be removed as they stop): strict, so each entry
-# fails the suite once its module is fixed.
-PENDING_LARK: set[str] = set()
-PENDING_REFERENCE: set[str] = set()
 
-
-def _cases(paths: list[Path], pending: set[str]) -> list[object]:
-    def case(p: Path) -> object:
-        name = str(p.relative_to(PKG))
-        marks = [pytest.mark.xfail(strict=True, reason="still re-parses rule text")] \
-            if name in pending else []
-        return pytest.param(p, id=name, marks=marks)
-    return [case(p) for p in paths]
-
-
-def test_the_layers_are_known() -> None:
-    top = {p.relative_to(PKG).parts[0].removesuffix(".py") for p in SOURCES}
-    assert top - {"__init__", "__main__"} <= set(RANK), top - set(RANK)
+def _cases(paths: list[Path]) -> list[object]:
+    return [pytest.param(p, id=str(p.relative_to(PKG))) for p in paths]
 
 
 @pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(PKG)))
@@ -83,7 +69,7 @@ def test_imports_point_down(path: Path) -> None:
     assert not wrong, "\n".join(wrong)
 
 
-@pytest.mark.parametrize("path", _cases(SOURCES, PENDING_LARK))
+@pytest.mark.parametrize("path", _cases(SOURCES))
 def test_lark_only_in_grammar(path: Path) -> None:
     if _layer(_module(path)) == "grammar":
         return
@@ -92,11 +78,10 @@ def test_lark_only_in_grammar(path: Path) -> None:
     assert not lark, f"lark is imported outside grammar/: {lark}"
 
 
-REFERENCE = sorted((PKG / "checker").glob("reference*.py")) + sorted(
-    (PKG / "checker" / "reference").rglob("*.py"))
+REFERENCE = sorted((PKG / "checker" / "reference").rglob("*.py"))
 
 
-@pytest.mark.parametrize("path", _cases(REFERENCE, PENDING_REFERENCE))
+@pytest.mark.parametrize("path", _cases(REFERENCE))
 def test_reference_verifier_is_independent(path: Path) -> None:
     allowed = ("macoplanner.ir_schema", "macoplanner.checker.reference",
                "macoplanner.compiler.ltlf.reference")

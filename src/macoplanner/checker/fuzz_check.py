@@ -81,6 +81,8 @@ def fault(a: Outcome, b: Outcome) -> tuple[Any, ...]:
 def _disagree(opt: Outcome, ref: Outcome) -> bool:
     """A failure of the differential check: different outcomes, or a crash on either side
     (two verifiers crashing alike is still a bug, not an agreement)."""
+    if ref.kind == "unknown":  # outside the reference's reading: counted, not compared
+        return opt.kind == "crash"
     return opt.kind == "crash" or ref.kind == "crash" or opt.signature() != ref.signature()
 
 class Checks:
@@ -94,6 +96,7 @@ class Checks:
         self.cd = cd
         self.opt = Verifier(cd)
         self.ref = ReferenceVerifier(device, parse_condition)
+        self.unread = 0  # plans the reference cannot read: a start value left unknown
 
     # -------------------------------------------------------------- running
 
@@ -113,10 +116,13 @@ class Checks:
                                                       for f in r.findings))
 
     def reference(self, plan: Plan) -> tuple[Outcome, RefResult | None]:
-        from macoplanner.checker.reference import RefInputError, RefSpecError
+        from macoplanner.checker.reference import RefInputError, RefSpecError, Unknown
 
         try:
             r = self.ref.run(plan)
+        except Unknown as e:
+            self.unread += 1
+            return Outcome("unknown", message=str(e)), None
         except RefInputError as e:
             return Outcome("input", message=str(e)), None
         except RefSpecError as e:

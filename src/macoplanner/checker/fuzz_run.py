@@ -72,7 +72,7 @@ class Tally:
     """What the first pass counts: verdicts, checks run and checks failed."""
 
     counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(
-        ("plans", "accepted", "rejected", "input", "spec"), 0))
+        ("plans", "accepted", "rejected", "input", "spec", "unknown"), 0))
     ran: dict[str, int] = field(default_factory=lambda: dict.fromkeys(CHECKS, 0))
     failed: dict[str, int] = field(default_factory=lambda: dict.fromkeys(CHECKS, 0))
 
@@ -159,6 +159,7 @@ def fuzz_device(device: Device, cd: CompiledDevice, examples: int, seed: int
         keys.update((f.key, None) for f in examine(checks, case, tally))
 
     explore(strategy, examples, hseed, count)
+    tally.counts["unknown"] = checks.unread  # outside the reference; also in the counts above
     kept: list[dict[str, Any]] = []
     for wanted in targets(list(keys)):
         search = _Shrinking(checks, wanted)

@@ -94,7 +94,9 @@ def _human(reports: list[dict[str, Any]], written: list[str]) -> str:
         checks = ", ".join(f"{k} {r['checks'][k] - r['failed'][k]}/{r['checks'][k]}"
                            for k in r["checks"])
         lines.append(f"{r['device']}: {r['plans']} plans ({r['accepted']} accepted, "
-                     f"{r['rejected']} rejected, {r['input']} refused as input) in "
+                     f"{r['rejected']} rejected, {r['input']} refused as input"
+                     + (f"; {r['unknown']} outside the reference: a start value unknown"
+                        if r.get("unknown") else "") + ") in "
                      f"{r['seconds']:.1f} s; passed: {checks}")
         for k in r["kept"]:
             lines.append(f"  FAIL {k['check']}: {k['message']}")

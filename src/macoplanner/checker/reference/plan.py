@@ -1,0 +1,214 @@
+"""The reference verifier's reading of a plan document: the start state x0 and the steps.
+
+Written from docs/formats.md (plan.json) and docs/checker.md: the initial state fills the
+device's defaults; a step names a control the device has, with a primitive its kind accepts
+and a value that fits (a position, or a number converted to the unit of the variable it
+sets). A step a control cannot take is unusable input (exit 2), never a verdict.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from macoplanner.checker.reference.model import Act, Model, State, Value, convert
+from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import kinds as K
+from macoplanner.ir_schema.plan import Plan, PlanStep, Scalar
+
+Parse = Callable[[str], X.Expr]  # a condition's text → its IR tree; raises if it does not parse
+
+
+class RefInputError(Exception):
+    """The plan cannot be used (unknown names, values that do not fit)."""
+
+
+class Unknown(Exception):
+    """The start state has a value the document leaves unknown: outside this reading, which
+    knows no unknown values (the fuzz report counts such plans apart, never as agreement)."""
+
+
+def read_plan(m: Model, plan: Plan | dict[str, Any], parse: Parse
+              ) -> tuple[State, list[Act]]:
+    from pydantic import ValidationError
+
+    try:
+        doc = plan if isinstance(plan, Plan) else Plan.model_validate(plan)
+    except ValidationError as e:
+        raise RefInputError(str(e)) from None
+    if doc.device != m.device.name:
+        raise RefInputError(f"the plan is for {doc.device}")
+    x = m.defaults()
+    given: set[str] = set()
+    seen: list[tuple[str, bool]] = []  # (LED, observed lit)
+    for name, v in doc.initial_state.items():
+        c = m.controls.get(name)
+        if c is not None and K.of(c.kind).lamp:
+            if v not in ("ON", "OFF", True, False) or c.lit is None:
+                raise RefInputError(f"initial state: {name} is observed as {v!r}")
+            seen.append((name, v in ("ON", True)))
+            continue
+        var = m.setting(name)
+        if var is None or v is None:
+            raise RefInputError(f"initial state: {name} is not a variable with a value")
+        x[var] = _value(m, var, v)
+        given.add(var)
+    _observe(m, x, given, seen)
+    return x, [_act(m, s, parse) for s in doc.steps]
+
+
+def _observe(m: Model, x: State, given: set[str], seen: list[tuple[str, bool]]) -> None:
+    """Observed LEDs (docs/checker.md, "Abs()"): each fixes the variables its `lit` condition
+    pins down that the document did not give; then each must agree with the state. One that
+    does not, over a variable nobody gave, leaves that variable unknown — which this reading,
+    having no unknowns, does not follow (`Unknown`); over given values only, it is bad input."""
+    for led, lit in seen:
+        for var, value in pinned(m, m.controls[led].lit, lit):
+            if var not in given:
+                x[var] = value
+    for led, lit in seen:
+        cond = m.controls[led].lit
+        if m.holds(cond, x) == lit:
+            continue
+        loose = sorted(v for v in reads(m, cond) if v not in given)
+        if loose:
+            raise Unknown(f"{led} observed {'lit' if lit else 'dark'} leaves "
+                          f"{', '.join(loose)} unknown")
+        raise RefInputError(f"initial state: {led} is observed {'lit' if lit else 'dark'}, "
+                            "but the values given say otherwise")
+
+
+def pinned(m: Model, e: X.Expr | None, holds: bool) -> list[tuple[str, Value]]:
+    """The variable = value pairs that `e` having truth value `holds` forces by itself: the
+    equalities (and bare booleans) of what is then a conjunction."""
+    if isinstance(e, X.Not):
+        return pinned(m, e.arg, not holds)
+    if isinstance(e, X.And) and holds or isinstance(e, X.Or) and not holds:
+        return [p for a in e.args for p in pinned(m, a, holds)]
+    if isinstance(e, X.Implies) and not holds:
+        return pinned(m, e.left, True) + pinned(m, e.right, False)
+    if isinstance(e, X.Ref):
+        if e.name in m.modes:
+            return pinned(m, m.modes[e.name], holds)
+        var = m.setting(e.name)
+        return [(var, holds)] if var is not None and m.vars[var].type == "bool" else []
+    if isinstance(e, X.Cmp) and (e.op == "==") == holds and e.op in ("==", "!="):
+        var = m.setting(e.left.name) if isinstance(e.left, X.Ref) else None
+        if var is None:
+            return []
+        info = m.vars[var]
+        if info.type == "enum" and isinstance(e.right, X.Ref) and e.right.name in info.values:
+            return [(var, e.right.name)]
+        if info.type == "bool" and isinstance(e.right, X.BoolLit):
+            return [(var, e.right.value)]
+    return []
+
+
+def reads(m: Model, e: X.Expr | None) -> set[str]:
+    """The variables a condition reads (through modes too)."""
+    out: set[str] = set()
+    for a in X.atoms_of(e) if e is not None else ():
+        for o in (a.left, a.right) if isinstance(a, X.Cmp) else (a,):
+            if isinstance(o, X.Ref) and o.name in m.modes:
+                out |= reads(m, m.modes[o.name])
+            elif isinstance(o, X.Ref) and m.setting(o.name) is not None:
+                out.add(m.setting(o.name))
+    return out
+
+
+def _value(m: Model, var: str, v: Scalar) -> Value:
+    """A start-state value of `var`: one of its enum values, a boolean, or a number (with an
+    optional unit) inside its range."""
+    info = m.vars[var]
+    if info.type == "enum":
+        if not isinstance(v, str) or v not in info.values:
+            raise RefInputError(f"{v!r} is not a value of {var}")
+        return v
+    if info.type == "bool":
+        if not isinstance(v, bool):
+            raise RefInputError(f"{var} is a boolean")
+        return v
+    num = _number(v)
+    if num is None:
+        raise RefInputError(f"{var} is a number")
+    try:
+        value = convert(num[0], num[1] or info.unit, info.unit)
+    except ValueError as e:
+        raise RefInputError(str(e)) from None
+    if info.range is not None and not info.range[0] <= value <= info.range[1]:
+        raise RefInputError(f"{var} = {value} is outside its range")
+    return value
+
+
+def _act(m: Model, s: PlanStep, parse: Parse) -> Act:
+    if s.action == "wait":
+        return Act("wait", seconds=float(s.seconds or 0.0))
+    if s.action == "verify":
+        return Act("verify", condition=_condition(m, s.condition or "", parse))
+    c = m.controls.get(s.target or "")
+    if c is None:
+        raise RefInputError(f"unknown control {s.target}")
+    if s.action == "move_to":
+        return Act("move_to", c.name)
+    kind = K.of(c.kind)  # an unknown kind is NO_KIND: passive, it accepts nothing
+    allowed = s.action in kind.actions or (s.action == "rotate"
+                                            and c.geometry.rotation is not None)
+    if kind.passive or c.readonly or not allowed:
+        raise RefInputError(f"{s.action} does not apply to {c.name}")
+    if s.action == "press":
+        return Act("press", c.name)
+    positions = m.positions(c)
+    # a number rotated on a positional control with a rotation range is an angle turned
+    # (docs/checker.md): patterns may match it, the setting stays a position
+    turned = (s.action == "rotate" and bool(positions) and c.geometry.rotation is not None
+              and not (isinstance(s.value, str) and _number(s.value) is None))
+    if (s.action == "toggle" or positions) and not turned:
+        if s.unit is not None or not isinstance(s.value, str) or s.value not in positions:
+            raise RefInputError(f"{s.value!r} is not a position of {c.name}")
+        return Act(s.action, c.name, s.value)
+    num = _number(s.value)
+    if num is None:
+        raise RefInputError(f"rotate({c.name}) needs a number")
+    unit = m.value_unit(c)
+    try:
+        value = convert(num[0], s.unit or num[1] or c.unit or unit, unit)
+    except ValueError as e:
+        raise RefInputError(str(e)) from None
+    return Act("rotate", c.name, value, unit)
+
+
+def _condition(m: Model, text: str, parse: Parse) -> X.Expr:
+    """A verify condition that parses and names only things the device has."""
+    try:
+        e = parse(text)
+    except Exception as err:  # the handed-in parser's syntax errors: the input is unusable
+        raise RefInputError(f"verify condition: {err}") from None
+    for a in X.atoms_of(e):
+        for o in (a.left, a.right) if isinstance(a, X.Cmp) else (a,):
+            if isinstance(o, X.Ref) and not _known(m, o.name):
+                raise RefInputError(f"verify condition: unknown name {o.name}")
+    return e
+
+
+def _known(m: Model, name: str) -> bool:
+    return (name in m.vars or name in m.controls or name in m.modes or name in m.params
+            or name in ("ON", "OFF")
+            or any(name in v.values for v in m.vars.values())
+            or any(name in c.positions for c in m.controls.values()))
+
+
+def _number(v: Scalar | None) -> tuple[float, str | None] | None:
+    """`30`, `30.5`, `"30"`, `"30 Hz"` as (30.0, unit)."""
+    if isinstance(v, bool):
+        return None
+    if isinstance(v, int | float):
+        return float(v), None
+    if not isinstance(v, str):
+        return None
+    parts = v.split()
+    if not 1 <= len(parts) <= 2:
+        return None
+    try:
+        return float(parts[0]), parts[1] if len(parts) == 2 else None
+    except ValueError:
+        return None
