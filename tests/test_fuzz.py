@@ -9,7 +9,7 @@ from typing import Any
 
 import pytest
 
-from macoplanner.checker.fuzz_check import Checks, Failure, rename
+from macoplanner.checker.fuzz_check import Checks, rename
 from macoplanner.checker.fuzz_gen import PlanSpace
 from macoplanner.checker.fuzz_run import explore, hypothesis_seed
 from macoplanner.cli import main
@@ -39,24 +39,9 @@ def space(name: str) -> PlanSpace:
     return PlanSpace(device(name), checks(name).cd)
 
 
-def led_observation_gap(d: M.Device, failure: Failure | None) -> bool:
-    """The one known disagreement: an LED observation in `initial_state` (docs/formats.md
-    allows it; the checker reads it as an observation) is refused as input by the reference
-    verifier, which knows no observations. Pinned by `test_the_reference_refuses_led_
-    observations`; the properties set such plans aside until the reference reads them."""
-    if failure is None or failure.check != "differential":
-        return False
-    leds = {c.name for c in d.controls if c.kind == "led"}
-    ref = failure.details["reference"]
-    return (ref["outcome"] == "input" and "is not a variable with a value" in ref["message"]
-            and any(k in leds for k in failure.plan["initial_state"]))
-
-
 # ------------------------------------------------------------------ the verb
 
 
-@pytest.mark.xfail(strict=True, reason="the reference verifier refuses LED observations in "
-                   "initial_state (see test_the_reference_refuses_led_observations)")
 def test_fuzz_finds_no_disagreement_on_the_shipped_specs(tmp_path: Path,
                                                          capsys: pytest.CaptureFixture[str]
                                                          ) -> None:
@@ -70,15 +55,42 @@ def test_fuzz_finds_no_disagreement_on_the_shipped_specs(tmp_path: Path,
     assert not out.exists()  # nothing to write
 
 
-@pytest.mark.parametrize("name", ("generator", "laser", "motor_drive"))
-def test_the_reference_refuses_led_observations(name: str) -> None:
-    """A finding of fuzz, shrunk: one LED observation and no steps. The checker accepts the
-    plan (the LED fixes the variables it shows); the reference refuses it as input."""
-    led = next(c.name for c in device(name).controls if c.kind == "led")
-    plan = {"device": name, "initial_state": {led: "ON"}, "steps": []}
-    failure, opt, _ = checks(name).differential(plan)
-    assert opt.kind == "result"
-    assert led_observation_gap(device(name), failure)
+@pytest.mark.parametrize("name", DEVICES)
+def test_both_verifiers_read_an_led_observation(name: str) -> None:
+    """A finding of fuzz, shrunk: one LED observation and no steps. The checker reads it as an
+    observation that fixes the variables the LED shows; so does the reference."""
+    from macoplanner.ir_schema import kinds as K
+
+    for led in (c.name for c in device(name).controls if K.of(c.kind).lamp and c.lit):
+        for seen in ("ON", "OFF"):
+            plan = {"device": name, "initial_state": {led: seen}, "steps": []}
+            failure, opt, _ = checks(name).differential(plan)
+            assert failure is None, (plan, failure and failure.message)
+
+
+def test_an_led_observation_fixes_what_it_pins_down_in_both_verifiers() -> None:
+    """LED_AC_OK is lit when battery == ON & engine == RUNNING & voltage_ok: seen lit, it
+    pins all three, so the reference starts from them and agrees with the checker."""
+    c = checks("generator")
+    plan = {"device": "generator", "initial_state": {"LED_AC_OK": "ON"}, "steps": []}
+    ref, detail = c.reference(plan)
+    assert ref.kind == "result" and detail is not None
+    assert {k: detail.states[0][k] for k in ("battery", "engine", "voltage_ok")} == \
+        {"battery": "ON", "engine": "RUNNING", "voltage_ok": True}
+    assert c.differential(plan)[0] is None
+
+
+def test_an_unknown_start_value_is_outside_the_reference_not_an_agreement() -> None:
+    """LED_ON is lit when battery == ON & (engine == STARTING | engine == RUNNING): seen lit,
+    it pins the battery but not the engine, which the default (STOPPED) contradicts, so the
+    engine is unknown. The reference has no unknowns: the plan is counted apart."""
+    c = checks("generator")
+    plan = {"device": "generator", "initial_state": {"LED_ON": "ON"}, "steps": []}
+    before = c.unread
+    ref, _ = c.reference(plan)
+    assert ref.kind == "unknown" and "engine" in ref.message
+    assert c.unread == before + 1
+    assert c.differential(plan)[0] is None
 
 
 def test_json_report(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
@@ -116,6 +128,16 @@ def test_a_crash_in_both_verifiers_is_a_failure_not_an_agreement(
     assert fail is not None and fail.check == "differential"
 
 
+def _assert_one_minimal(c: Checks, doc: dict[str, Any]) -> None:
+    """Shrunk: leaving out any one step loses the failure or turns it into another."""
+    fail = c.differential(doc)[0]
+    assert fail is not None, doc
+    for i in range(len(doc["steps"])):
+        smaller = {**doc, "steps": doc["steps"][:i] + doc["steps"][i + 1:]}
+        other = c.differential(smaller)[0]
+        assert other is None or other.key != fail.key, (i, doc)
+
+
 def test_a_planted_bug_is_found_and_shrunk(monkeypatch: pytest.MonkeyPatch,
                                           tmp_path: Path,
                                           capsys: pytest.CaptureFixture[str]) -> None:
@@ -141,12 +163,10 @@ def test_a_planted_bug_is_found_and_shrunk(monkeypatch: pytest.MonkeyPatch,
         info = json.loads(p.with_name(p.name.replace(".plan.json", ".json")).read_text())
         assert info["check"] == "differential" and info["original_plan"]["device"] == \
             "generator"
-        assert len(doc["steps"]) <= 3, doc  # shrunk
         assert len(doc["steps"]) <= len(info["original_plan"]["steps"])
+        _assert_one_minimal(c, doc)
         opt, (ref, _) = c.optimized(doc), c.reference(doc)
         assert opt.signature() != ref.signature()
-        if led_observation_gap(device("generator"), c.differential(doc)[0]):
-            continue
         missing = ref.triples - opt.triples
         assert missing and all(k == "safety" for k, _, _ in missing)
         planted += 1

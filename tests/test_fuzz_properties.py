@@ -17,7 +17,7 @@ from __future__ import annotations
 import os
 from typing import Any
 
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from macoplanner.checker.fuzz_check import Checks
@@ -25,7 +25,7 @@ from macoplanner.checker.reference import LtlRule, Unsupported
 from macoplanner.compiler.ltlf import compile_dfa
 from macoplanner.compiler.semantics.compiled import CompileError, compile_device
 from strategies import PlanSpace, devices, fuzz_cases, fuzz_plans, plans
-from test_fuzz import DEVICES, checks, device, led_observation_gap, space
+from test_fuzz import DEVICES, checks, space
 from test_ltlf_strategies import formulas, traces
 
 RANDOM_DEVICES = int(os.environ.get("FUZZ_RANDOM_DEVICES", "1000"))
@@ -39,7 +39,6 @@ def test_reference_and_optimized_verifier_agree(case: tuple[str, Any]) -> None:
     name, (plan, tail) = case
     c = checks(name)
     failure, opt, detail = c.differential(plan)
-    assume(not led_observation_gap(device(name), failure))
     assert failure is None, failure.message
     if opt.kind != "result" or opt.verdict != "rejected":
         return
@@ -81,6 +80,4 @@ def test_verifiers_agree_on_random_devices(data: st.DataObject) -> None:
     cases += [data.draw(plans(device)).model_dump(exclude_none=True) for _ in range(2)]
     for plan in cases:
         failure, _, _ = c.differential(plan)
-        if led_observation_gap(device, failure):
-            continue
         assert failure is None, (plan, failure.message)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from macoplanner.checker.reference import LtlRule, Unsupported
-from macoplanner.compiler.ltlf import parse_formula
+from macoplanner.grammar.ltlf import parse_formula
 
 E: frozenset[str] = frozenset()
 A, B = frozenset({"a"}), frozenset({"b"})

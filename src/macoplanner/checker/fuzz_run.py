@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from macoplanner.checker.fuzz_check import Checks, Failure, Plan
-from macoplanner.checker.fuzz_gen import PlanSpace
+from macoplanner.checker.fuzz_gen import PlanSpace, Step
 from macoplanner.checker.fuzz_strategies import Case, cases
 
 if TYPE_CHECKING:
@@ -106,14 +106,21 @@ def examine(checks: Checks, case: Case, tally: Tally | None = None) -> list[Fail
     return out
 
 
+def _size(plan: Plan) -> tuple[int, int, str]:
+    return len(plan["steps"]), len(plan["initial_state"]), repr(plan)
+
+
 class _Shrinking:
-    """A search after one fault: raises on it alone, remembers its first and last plan."""
+    """A search after one fault: raises on it alone, remembers the first plan that showed it
+    and the smallest (hypothesis's last example is its shrink result, but a search whose
+    shrinking is cut short can end on a larger one than it met before)."""
 
     def __init__(self, checks: Checks, wanted: Callable[[Failure], bool]) -> None:
         self.checks = checks
         self.wanted = wanted
         self.first: Plan | None = None
         self.last: Failure | None = None
+        self.tail: list[Step] = []
 
     def __call__(self, case: Case) -> None:
         f = next((f for f in examine(self.checks, case) if self.wanted(f)), None)
@@ -121,13 +128,30 @@ class _Shrinking:
             return
         if self.first is None:
             self.first = f.plan
-        self.last = f
+        if self.last is None or _size(f.plan) <= _size(self.last.plan):
+            self.last, self.tail = f, case[1]
         raise Found(f.message)
+
+    def _polish(self, f: Failure) -> Failure:
+        """Hypothesis shrinks well but stops short of a local minimum now and then: leave out
+        one step or start-state entry at a time while the same fault remains."""
+        while True:
+            plan = f.plan
+            smaller = [{**plan, "steps": plan["steps"][:i] + plan["steps"][i + 1:]}
+                       for i in range(len(plan["steps"]))]
+            smaller += [{**plan, "initial_state": {k: v for k, v in plan["initial_state"].items()
+                                                   if k != name}}
+                        for name in plan["initial_state"]]
+            found = next((g for s in smaller for g in examine(self.checks, (s, self.tail))
+                          if self.wanted(g)), None)
+            if found is None:
+                return f
+            f = found
 
     def kept(self) -> dict[str, Any] | None:
         if self.last is None or self.first is None:
             return None
-        f = self.last
+        f = self._polish(self.last)
         return {"check": f.check, "message": f.message, "plan": f.plan,
                 "original_plan": self.first, "details": f.details}
 

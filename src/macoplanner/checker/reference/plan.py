@@ -108,11 +108,13 @@ def reads(m: Model, e: X.Expr | None) -> set[str]:
     """The variables a condition reads (through modes too)."""
     out: set[str] = set()
     for a in X.atoms_of(e) if e is not None else ():
+        if isinstance(a, X.Ref) and a.name in m.modes:  # a mode used alone: its predicate
+            out |= reads(m, m.modes[a.name])
+            continue
         for o in (a.left, a.right) if isinstance(a, X.Cmp) else (a,):
-            if isinstance(o, X.Ref) and o.name in m.modes:
-                out |= reads(m, m.modes[o.name])
-            elif isinstance(o, X.Ref) and m.setting(o.name) is not None:
-                out.add(m.setting(o.name))
+            var = m.setting(o.name) if isinstance(o, X.Ref) else None
+            if var is not None:  # (a value such as STOPPED is no variable, even if a mode)
+                out.add(var)
     return out
 
 
