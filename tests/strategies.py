@@ -41,6 +41,7 @@ from hypothesis import strategies as st
 # the fuzzer's plan strategies, re-exported so that the tests draw exactly what fuzz draws
 from macoplanner.checker.fuzz_gen import PlanSpace  # noqa: F401
 from macoplanner.checker.fuzz_strategies import cases as fuzz_cases  # noqa: F401
+from macoplanner.checker.fuzz_strategies import drawn_int
 from macoplanner.checker.fuzz_strategies import plans as fuzz_plans  # noqa: F401
 from macoplanner.compiler.fmt.printer import format_spec
 from macoplanner.grammar.ltlf import parse_formula
@@ -99,25 +100,14 @@ _SHAPES = ("round", "rect", "mushroom", "key", "lever")
 _BARE = ("press", "toggle", "rotate", "wait", "move_to")
 
 
-_INTS: dict[tuple[int, int], st.SearchStrategy[int]] = {}
-
-
-def _int(draw: Draw, lo: int, hi: int) -> int:
-    """`draw(st.integers(lo, hi))` without building (or looking up) the strategy each time."""
-    strategy = _INTS.get((lo, hi))
-    if strategy is None:
-        strategy = _INTS[(lo, hi)] = st.integers(lo, hi)
-    return draw(strategy)
-
-
 def _pick(draw: Draw, seq: Sequence[Any]) -> Any:
     """One element; a drawn index is cheaper than a fresh `sampled_from` and shrinks alike."""
-    return seq[_int(draw, 0, len(seq) - 1)] if len(seq) > 1 else seq[0]
+    return seq[drawn_int(draw, 0, len(seq) - 1)] if len(seq) > 1 else seq[0]
 
 
 def _flags(draw: Draw, n: int) -> list[bool]:
     """n independent coin flips from one draw (shrinks to all False)."""
-    bits = _int(draw, 0, (1 << n) - 1)
+    bits = drawn_int(draw, 0, (1 << n) - 1)
     return [bool(bits >> i & 1) for i in range(n)]
 
 
@@ -126,7 +116,7 @@ def _count(draw: Draw, most: int) -> int:
     if most <= 0:
         return 0
     top = (1 << most) - 1
-    return most - (top - _int(draw, 0, top)).bit_length()  # draw 0 (shrunk) -> 0
+    return most - (top - drawn_int(draw, 0, top)).bit_length()  # draw 0 (shrunk) -> 0
 
 
 def quantities(unit: str | None = None, positive: bool = False) -> st.SearchStrategy[X.Quantity]:
@@ -191,12 +181,12 @@ def _provenance(draw: Draw, v: Vocab) -> M.Provenance | None:
     """None half the time; else lines L or L-R, with a quote a quarter of the time."""
     if not v.manuals:
         return None
-    shape = _int(draw, 0, 7)
+    shape = drawn_int(draw, 0, 7)
     if shape < 4:
         return None
     m = _pick(draw, v.manuals)
-    first = _int(draw, 1, 400)
-    last = first + (_int(draw, 1, 9) if shape in (5, 7) else 0)
+    first = drawn_int(draw, 1, 400)
+    last = first + (drawn_int(draw, 1, 9) if shape in (5, 7) else 0)
     quote = draw(strings) if shape >= 6 else None
     return M.Provenance(manual=m.alias, file=m.path, lines=(first, last), quote=quote)
 
@@ -208,7 +198,7 @@ def _value_of(draw: Draw, s: M.StateVar) -> X.Ref | X.BoolLit | X.Quantity:
     if s.type == "enum":
         return X.Ref(name=_pick(draw, s.values))
     if s.type == "bool":
-        return X.BoolLit(value=bool(_int(draw, 0, 1)))
+        return X.BoolLit(value=bool(drawn_int(draw, 0, 1)))
     return X.Quantity(value=_within(draw, s.range) if s.range else draw(numbers), unit=s.unit)
 
 
@@ -219,7 +209,7 @@ def _state_atom(draw: Draw, v: Vocab, exclude: frozenset[str] = frozenset(),
     kinds = ["state"] * 3 * bool(states) + ["control"] * bool(shown)
     kinds += ["mode"] * bool(modes and v.modes)
     if not kinds:
-        return X.BoolLit(value=bool(_int(draw, 0, 1)))
+        return X.BoolLit(value=bool(drawn_int(draw, 0, 1)))
     kind = _pick(draw, kinds)
     if kind == "mode":
         return X.Ref(name=_pick(draw, v.modes))
@@ -243,7 +233,7 @@ def _combine(kind: str, parts: list[X.Expr]) -> X.Expr:
 
 
 def _condition(draw: Draw, atom: Callable[[], X.Expr], depth: int) -> X.Expr:
-    shape = _int(draw, 0, 9) if depth > 0 else 0
+    shape = drawn_int(draw, 0, 9) if depth > 0 else 0
     if shape <= 4:
         return atom()
     if shape == 5:
@@ -251,7 +241,7 @@ def _condition(draw: Draw, atom: Callable[[], X.Expr], depth: int) -> X.Expr:
     if shape == 9:
         return X.Implies(left=_condition(draw, atom, depth - 1),
                          right=_condition(draw, atom, depth - 1))
-    parts = [_condition(draw, atom, depth - 1) for _ in range(2 + bool(_int(draw, 0, 1)))]
+    parts = [_condition(draw, atom, depth - 1) for _ in range(2 + bool(drawn_int(draw, 0, 1)))]
     return _combine("and" if shape <= 7 else "or", parts)
 
 
@@ -262,7 +252,7 @@ def _state_condition(draw: Draw, v: Vocab, depth: int = 1, **kw: Any) -> X.Expr:
 def _trace_condition(draw: Draw, v: Vocab, depth: int = 1) -> X.Expr:
     """A condition that may also hold action patterns (rule templates)."""
     def atom() -> X.Expr:
-        return _pattern(draw, v) if _int(draw, 0, 2) == 0 else _state_atom(draw, v)
+        return _pattern(draw, v) if drawn_int(draw, 0, 2) == 0 else _state_atom(draw, v)
     return _condition(draw, atom, depth)
 
 
@@ -283,7 +273,7 @@ def _pattern(draw: Draw, v: Vocab, wildcards: bool = True) -> X.Pattern:
     kind = _pick(draw, options)
     if kind == "bare":
         return X.Pattern(primitive=_pick(draw, _BARE))
-    wild = wildcards and _int(draw, 0, 3) == 0
+    wild = wildcards and drawn_int(draw, 0, 3) == 0
     if kind == "move_to":
         target: Any = X.TargetAny() if wild else X.TargetName(name=_pick(draw, v.controls).name)
         return X.Pattern(primitive="move_to", target=target)
@@ -343,7 +333,7 @@ def _effect(draw: Draw, v: Vocab, s: M.StateVar, pattern: X.Pattern | None,
     op, value = "=", _value_of(draw, s)
     when = None
     if not constant:
-        shape = _int(draw, 0, 5)
+        shape = drawn_int(draw, 0, 5)
         if s.type == "number" and shape == 1:
             op = _pick(draw, ("+=", "-="))
         elif shape == 2 and pattern is not None and _param_fits(v, s, pattern):
@@ -370,7 +360,7 @@ def _action_rule(draw: Draw, v: Vocab) -> M.ActionRule:
     pattern = _pattern(draw, v)
     requires = tuple(
         M.Requirement(condition=_state_condition(draw, v),
-                      message=draw(strings) if bool(_int(draw, 0, 1)) else None,
+                      message=draw(strings) if bool(drawn_int(draw, 0, 1)) else None,
                       provenance=_provenance(draw, v))
         for _ in range(_count(draw, 2)))
     effects = tuple(_effect(draw, v, _pick(draw, v.states), pattern)
@@ -421,7 +411,7 @@ def _geometry(draw: Draw, index: int) -> M.Geometry:
             g[key] = X.Quantity(value=draw(positive_numbers), unit=unit if units else None)
     if rotation:
         g["rotation"], g["rotation_unit"] = _interval(draw), "deg" if units else None
-    return M.Geometry(**g) if bool(_int(draw, 0, 1)) else M.Geometry()
+    return M.Geometry(**g) if bool(drawn_int(draw, 0, 1)) else M.Geometry()
 
 
 def _control(draw: Draw, names: _Names, v: Vocab, bound: set[str]) -> M.Control:
@@ -458,7 +448,7 @@ def _control(draw: Draw, names: _Names, v: Vocab, bound: set[str]) -> M.Control:
     if label:
         kw["label"] = draw(strings)
     if aliases:
-        kw["aliases"] = tuple(draw(strings) for _ in range(1 + bool(_int(draw, 0, 1))))
+        kw["aliases"] = tuple(draw(strings) for _ in range(1 + bool(drawn_int(draw, 0, 1))))
     kw["readonly"] = readonly and kind in ("sensor", "switch")
     return M.Control(name=name, kind=kind, geometry=_geometry(draw, len(v.controls)),
                      provenance=_provenance(draw, v), **kw)
@@ -485,7 +475,7 @@ def _autos(draw: Draw, names: _Names, v: Vocab) -> list[M.AutoTransition]:
 def _modes_and_fsm(draw: Draw, names: _Names, v: Vocab) -> tuple[list[M.Mode], list[M.Fsm]]:
     """Modes fixing distinct values of one enum variable (so they exclude each other)."""
     enums = [s for s in v.states if s.type == "enum"]
-    shape = _int(draw, 0, 3)
+    shape = drawn_int(draw, 0, 3)
     if not enums or shape == 0:
         return [], []
     s = _pick(draw, enums)
@@ -493,7 +483,7 @@ def _modes_and_fsm(draw: Draw, names: _Names, v: Vocab) -> tuple[list[M.Mode], l
     modes = []
     for value in values:
         pred: X.Expr = X.Cmp(left=X.Ref(name=s.name), op="==", right=X.Ref(name=value))
-        if _int(draw, 0, 3) == 0:
+        if drawn_int(draw, 0, 3) == 0:
             pred = _combine("and", [pred, _state_atom(draw, v, modes=False)])
         modes.append(M.Mode(name=names.new(draw, _MODES), predicate=pred,
                             provenance=_provenance(draw, v)))
@@ -501,10 +491,10 @@ def _modes_and_fsm(draw: Draw, names: _Names, v: Vocab) -> tuple[list[M.Mode], l
     if shape == 1:
         return modes, []
     transitions = tuple(M.FsmTransition(
-        sources=tuple(dict.fromkeys(_pick(draw, v.modes) for _ in range(1 + bool(_int(draw, 0, 1))))),
+        sources=tuple(dict.fromkeys(_pick(draw, v.modes) for _ in range(1 + bool(drawn_int(draw, 0, 1))))),
         target=_pick(draw, v.modes),
-        trigger=_pattern(draw, v) if _int(draw, 0, 2) else None,
-        guard=_state_condition(draw, v, depth=0) if bool(_int(draw, 0, 1)) else None,
+        trigger=_pattern(draw, v) if drawn_int(draw, 0, 2) else None,
+        guard=_state_condition(draw, v, depth=0) if bool(drawn_int(draw, 0, 1)) else None,
         provenance=_provenance(draw, v),
     ) for _ in range(_count(draw, 3)))
     initial = _pick(draw, v.modes)
@@ -516,7 +506,7 @@ def _modes_and_fsm(draw: Draw, names: _Names, v: Vocab) -> tuple[list[M.Mode], l
 def _branch(draw: Draw, n: int, others: Sequence[str]) -> M.Branch:
     kind = _pick(draw, ("abort", "goto") + ("run",) * bool(others))
     if kind == "goto":
-        return M.Branch(kind="goto", step=_int(draw, 1, n))
+        return M.Branch(kind="goto", step=drawn_int(draw, 1, n))
     if kind == "run":
         return M.Branch(kind="run", procedure=_pick(draw, others))
     return M.Branch(kind="abort")
@@ -526,13 +516,13 @@ def _step(draw: Draw, v: Vocab, i: int, n: int, others: Sequence[str]) -> M.Proc
     when, pre, post, guard, retry, every = _flags(draw, 6)
     kw: dict[str, Any] = {}
     for key, present in (("when", when), ("pre", pre), ("post", post)):
-        if present and bool(_int(draw, 0, 1)):
+        if present and bool(drawn_int(draw, 0, 1)):
             kw[key] = _state_condition(draw, v, depth=0)
-    if guard and bool(_int(draw, 0, 1)):
+    if guard and bool(drawn_int(draw, 0, 1)):
         kw["guard"] = M.Guard(condition=_state_condition(draw, v, depth=0),
                               branch=_branch(draw, n, others))
-    if retry and bool(_int(draw, 0, 1)):
-        kw["retry"] = _int(draw, 0, 3)
+    if retry and bool(drawn_int(draw, 0, 1)):
+        kw["retry"] = drawn_int(draw, 0, 3)
         kw["retry_every"] = draw(quantities("s", positive=True)) if every else None
     return M.ProcStep(index=i, action=_primitive(draw, v), provenance=_provenance(draw, v), **kw)
 
@@ -582,7 +572,7 @@ _LTL_SHAPES = ("G({a} -> X {b})", "G({a} -> WX {b})", "F({a})", "G(!({a} & {b}))
 
 def _ltl_formula(draw: Draw, v: Vocab) -> str:
     def atom() -> str:
-        if v.controls and bool(_int(draw, 0, 1)):
+        if v.controls and bool(drawn_int(draw, 0, 1)):
             return X.pattern_text(_pattern(draw, v, wildcards=False))
         return X.to_text(_state_atom(draw, v))
     return _pick(draw, _LTL_SHAPES).format(a=atom(), b=atom())
@@ -624,7 +614,7 @@ def _test(draw: Draw, names: _Names, v: Vocab, procedures: dict[str, int],
         s = _pick(draw, v.states)
         given[s.name] = _value_of(draw, s)
     kw: dict[str, Any] = {}
-    if procedures and _int(draw, 0, 2) == 0:
+    if procedures and drawn_int(draw, 0, 2) == 0:
         kw["run"] = _pick(draw, list(procedures))
         length = procedures[kw["run"]]
     else:
@@ -634,7 +624,7 @@ def _test(draw: Draw, names: _Names, v: Vocab, procedures: dict[str, int],
     expected: tuple[M.ExpectedViolation, ...] = ()
     if expect == "rejected" and checks and length:
         expected = tuple(M.ExpectedViolation(rule=_pick(draw, checks),
-                                             step=_int(draw, 1, length))
+                                             step=drawn_int(draw, 1, length))
                          for _ in range(_count(draw, 2)))
     return M.SpecTest(name=names.new(draw, ("stop_ok", "rejects", "tg03")), given=given,
                       expect=expect, expected=expected, **kw)
@@ -666,7 +656,7 @@ def devices(draw: Draw, names: _Names | None = None) -> M.Device:
     safety = [M.SafetyClause(
         name=names.new(draw, ("battery_stays_on", "no_input_during_estop")),
         trigger=_state_condition(draw, v),
-        forbid=tuple(_pattern(draw, v) for _ in range(1 + bool(_int(draw, 0, 1)))),
+        forbid=tuple(_pattern(draw, v) for _ in range(1 + bool(drawn_int(draw, 0, 1)))),
         provenance=_provenance(draw, v)) for _ in range(on["safety"] + _count(draw, 1))]
     parameters = _parameters(draw, names, v) if on["parameters"] else []
     rules = [_rule(draw, names, v) for _ in range(on["rules"] * (1 + _count(draw, 2)))]
@@ -678,7 +668,7 @@ def devices(draw: Draw, names: _Names | None = None) -> M.Device:
     checks = [r.name for r in rules] + [s.name for s in safety] + [f.name for f in fsms]
     tests = [_test(draw, names, v, {p.name: len(p.steps) for p in procedures}, checks)
              for _ in range(on["tests"] * (1 + _count(draw, 1)))]
-    title = draw(strings) if bool(_int(draw, 0, 1)) else None
+    title = draw(strings) if bool(drawn_int(draw, 0, 1)) else None
     return M.Device(
         name=name, title=title, manuals=tuple(v.manuals), states=tuple(v.states),
         controls=tuple(v.controls), actions=tuple(actions), autos=tuple(autos),
@@ -692,7 +682,7 @@ def devices(draw: Draw, names: _Names | None = None) -> M.Device:
 def specs(draw: Draw, max_devices: int = 2) -> M.Spec:
     """One or more devices with distinct names (one, mostly)."""
     names = _Names()
-    count = 1 + (_int(draw, 0, 3) == 0) * (max_devices - 1)
+    count = 1 + (drawn_int(draw, 0, 3) == 0) * (max_devices - 1)
     return M.Spec(devices=tuple(draw(devices(names=names)) for _ in range(count)))
 
 

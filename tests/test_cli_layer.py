@@ -211,7 +211,7 @@ CORES: dict[str, tuple[Callable[[Path], list[str]], str]] = {
                         _file(t, "s.json", "{}"), "--device", "generator"],
              "macoplanner.planner_bridge.session.open_session"),
     "fuzz": (lambda t: ["fuzz", "--specs", GENERATOR[0], "--examples", "1", "-o",
-                        str(t / "f")], "macoplanner.cli.fuzz.fuzz_device"),
+                        str(t / "f")], "macoplanner.checker.fuzz_run.fuzz_device"),
 }
 
 

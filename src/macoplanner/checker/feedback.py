@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from macoplanner.ir_schema import model as M
     from macoplanner.ir_schema.ltlf import Formula
 
 INSTRUCTIONS = (
@@ -50,7 +51,7 @@ def _state_text(state: dict[str, Any], units: dict[str, str | None]) -> str:
     return ", ".join(parts) or "(no state variables)"
 
 
-def _units(device: Any) -> dict[str, str | None]:
+def _units(device: M.Device) -> dict[str, str | None]:
     from macoplanner.compiler.symbols import implicit_states
 
     return {s.name: s.unit for s in (*device.states, *implicit_states(device))}
@@ -64,7 +65,7 @@ def step_line(i: int, step: Any) -> str:
     return f"Step{i}: {', '.join([d['action'], *params])}"
 
 
-def _initial_state(plan: Any, device: Any) -> dict[str, Any]:
+def _initial_state(plan: Any, device: M.Device) -> dict[str, Any]:
     """Spec defaults (implicit control states included) overridden by the plan's state."""
     from macoplanner.compiler.symbols import implicit_states
     from macoplanner.ir_schema import expr as X
@@ -91,7 +92,7 @@ def _initial_state(plan: Any, device: Any) -> dict[str, Any]:
     return out
 
 
-def library(device: Any) -> list[str]:
+def library(device: M.Device) -> list[str]:
     from macoplanner.compiler.semantics.compiled import control_actions
     from macoplanner.ir_schema import expr as X
 
@@ -130,7 +131,7 @@ def library(device: Any) -> list[str]:
     return lines
 
 
-def fix_hint(v: Any, device: Any, n_steps: int) -> str:
+def fix_hint(v: Any, device: M.Device, n_steps: int) -> str:
     """What kind of change removes violation `v` (deterministic, from its kind and rule)."""
     k = v.step
     if v.kind == "precondition":
@@ -196,7 +197,7 @@ def _required_condition(f: Formula) -> str | None:
     return ltlf.to_text(q)
 
 
-def repair_prompt(report: Any, plan: Any, device: Any, *, goal: str | None = None,
+def repair_prompt(report: Any, plan: Any, device: M.Device, *, goal: str | None = None,
                   evidence: Sequence[str] = ()) -> str:
     """The repair prompt for a rejected plan (`CheckReport`, `Plan`, IR `Device`)."""
     lines = [INSTRUCTIONS, ""]

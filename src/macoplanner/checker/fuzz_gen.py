@@ -45,7 +45,7 @@ class PlanSpace:
         self.vars = {s.name: s for s in cd.symbols.slots}
         self.aliases: dict[str, list[str]] = {}
         for c in cd.symbols.controls.values():
-            if (c.slot is not None and c.kind != "led"
+            if (c.slot is not None and not K.of(c.kind).lamp
                     and c.name != cd.symbols.slots[c.slot].name):
                 self.aliases.setdefault(cd.symbols.slots[c.slot].name, []).append(c.name)
         self.constants = _constants(device, self.vars)
@@ -211,7 +211,7 @@ class PlanSpace:
                         values.append(int(v))
             out.append((names, values))
         for c in self.cd.symbols.controls.values():
-            if c.kind == "led":
+            if K.of(c.kind).lamp:
                 out.append(([c.name], ["ON", "OFF", True, False]))
         return out
 

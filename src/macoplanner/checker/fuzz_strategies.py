@@ -39,8 +39,9 @@ _TAILS = st.lists(_U16, min_size=1, max_size=3)
 _INTS: dict[tuple[int, int], st.SearchStrategy[int]] = {}
 
 
-def _int(draw: Draw, lo: int, hi: int) -> int:
-    """`draw(st.integers(lo, hi))` without building the strategy on every draw."""
+def drawn_int(draw: Draw, lo: int, hi: int) -> int:
+    """`draw(st.integers(lo, hi))` without building the strategy on every draw (shared with
+    the tests' own spec strategies)."""
     strategy = _INTS.get((lo, hi))
     if strategy is None:
         strategy = _INTS[(lo, hi)] = st.integers(lo, hi)
@@ -101,11 +102,11 @@ def _invalid(space: PlanSpace, plan: Plan, a: int, b: int) -> None:
 @st.composite
 def plans(draw: Draw, space: PlanSpace) -> Plan:
     """A plan.json document for the device of `space` (see the module docstring)."""
-    seed = _at(space.seeds, _int(draw, 0, len(space.seeds) - 1))
-    state = {k: v for k, v in seed["initial_state"].items() if _int(draw, 0, KEEP)}
+    seed = _at(space.seeds, drawn_int(draw, 0, len(space.seeds) - 1))
+    state = {k: v for k, v in seed["initial_state"].items() if drawn_int(draw, 0, KEEP)}
     steps: list[Step] = []
     for step in seed["steps"]:
-        op = _int(draw, 0, KEEP + len(STEP_CHANGES))
+        op = drawn_int(draw, 0, KEEP + len(STEP_CHANGES))
         if op == 0:
             continue
         steps.append(step if op <= KEEP else
@@ -113,7 +114,7 @@ def plans(draw: Draw, space: PlanSpace) -> Plan:
     plan = space.plan(state, steps)
     for kind, a, b, c in draw(_EDIT_LISTS):
         edit(space, plan, kind, a, b, c)
-    if _int(draw, 0, INVALID_ONE_IN - 1) == INVALID_ONE_IN - 1:
+    if drawn_int(draw, 0, INVALID_ONE_IN - 1) == INVALID_ONE_IN - 1:
         _invalid(space, plan, draw(_U16), draw(_U16))
     return plan
 

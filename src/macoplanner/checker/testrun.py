@@ -20,11 +20,14 @@ test sees violated, over all of them.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING
 
 from macoplanner.compiler.semantics.findings import Finding
 from macoplanner.compiler.semantics.linked import LinkedDevice
 from macoplanner.compiler.semantics.patterns import Action
+
+if TYPE_CHECKING:
+    from macoplanner.ir_schema import model as M
 
 KINDS = frozenset({"ltl", "safety", "fsm", "precondition", "parameter", "verify"})
 
@@ -60,7 +63,7 @@ def matches(f: Finding, rule: str, step: int) -> bool:
     return f.step == step and (f.rule == rule or (rule in KINDS and f.kind == rule))
 
 
-def run_test(linked: LinkedDevice, device: Any, test: Any) -> Outcome:
+def run_test(linked: LinkedDevice, device: M.Device, test: M.SpecTest) -> Outcome:
     from macoplanner.checker.verify import check
     from macoplanner.compiler.semantics.abstraction import abstract, given_document
     from macoplanner.compiler.semantics.plans import InputError, normalize_call
@@ -102,7 +105,7 @@ def run_test(linked: LinkedDevice, device: Any, test: Any) -> Outcome:
     return o
 
 
-def run_device(linked: LinkedDevice, device: Any) -> DeviceRun:
+def run_device(linked: LinkedDevice, device: M.Device) -> DeviceRun:
     outcomes = [run_test(linked, device, t) for t in device.tests]
     rules = linked.cd.rule_names()
     seen = {f.rule for o in outcomes if o.passed and o.expect == "rejected" for f in o.findings}

@@ -19,7 +19,10 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from macoplanner.ir_schema import model as M
 
 PLANNING_INSTRUCTIONS = (
     "You are a world-class robotic task planner that outputs ONLY executable robot action "
@@ -56,7 +59,7 @@ FAILURE_INSTRUCTIONS = (
 )
 
 
-def library_lines(device: Any) -> list[str]:
+def library_lines(device: M.Device) -> list[str]:
     """The primitive library of a device, as the checker's repair prompt lists it."""
     from macoplanner.checker.feedback import library
 
@@ -67,12 +70,12 @@ def _section(title: str, lines: Sequence[str], empty: str = "(none)") -> list[st
     return [f"{title}:", *(lines if lines else [empty]), ""]
 
 
-def _device_line(device: Any) -> str:
+def _device_line(device: M.Device) -> str:
     return f"Device: {device.name}" + (f" ({device.title})" if device.title else "")
 
 
 def _prompt(instructions: str, query: str, state_text: str, evidence: Sequence[str],
-            device: Any, rules: Sequence[str], plan: tuple[str, list[str]] | None = None) -> str:
+            device: M.Device, rules: Sequence[str], plan: tuple[str, list[str]] | None = None) -> str:
     """The body of the planning prompt and of the baseline repair prompts (those also show a
     previous plan under its title)."""
     out = [instructions, FORMAT_NOTE, ""]
@@ -89,7 +92,7 @@ def _prompt(instructions: str, query: str, state_text: str, evidence: Sequence[s
     return "\n".join(out).rstrip() + "\n"
 
 
-def planning_prompt(query: str, state_text: str, evidence: Sequence[str], device: Any, *,
+def planning_prompt(query: str, state_text: str, evidence: Sequence[str], device: M.Device, *,
                     rules: Sequence[str] = ()) -> str:
     """The paper's "High-level task planning" prompt, filled."""
     return _prompt(PLANNING_INSTRUCTIONS, query, state_text, evidence, device, rules)
@@ -102,7 +105,7 @@ def plan_lines(plan: Any) -> list[str]:
     return [step_line(i, s) for i, s in enumerate(steps, 1)] or ["(empty)"]
 
 
-def invalid_prompt(query: str, state_text: str, evidence: Sequence[str], device: Any,
+def invalid_prompt(query: str, state_text: str, evidence: Sequence[str], device: M.Device,
                    answer: str, problems: Sequence[str]) -> str:
     """Repair turn after an answer that is not a valid plan: what the parser objected to."""
     from macoplanner.checker.feedback import INSTRUCTIONS
@@ -120,21 +123,21 @@ def invalid_prompt(query: str, state_text: str, evidence: Sequence[str], device:
     return "\n".join(out).rstrip() + "\n"
 
 
-def failure_prompt(query: str, state_text: str, evidence: Sequence[str], device: Any,
+def failure_prompt(query: str, state_text: str, evidence: Sequence[str], device: M.Device,
                    plan: Any, *, rules: Sequence[str] = ()) -> str:
     """LLM³-style feedback: the previous plan failed — no rule, no step, no reason."""
     return _prompt(FAILURE_INSTRUCTIONS, query, state_text, evidence, device, rules,
                    ("Previous plan (failed)", plan_lines(plan)))
 
 
-def self_refine_prompt(query: str, state_text: str, evidence: Sequence[str], device: Any,
+def self_refine_prompt(query: str, state_text: str, evidence: Sequence[str], device: M.Device,
                        plan: Any, *, rules: Sequence[str] = ()) -> str:
     """ISR-LLM-style self-validation: the model reviews its own plan (no verifier)."""
     return _prompt(SELF_REFINE_INSTRUCTIONS, query, state_text, evidence, device, rules,
                    ("Candidate plan", plan_lines(plan)))
 
 
-def safety_rules(device: Any) -> list[str]:
+def safety_rules(device: M.Device) -> list[str]:
     """The manual's own sentences behind every safety clause and rule, once each, in spec
     order: the natural-language rules of the Prompt-Safety baseline (no formulas)."""
     cache: dict[str, list[str]] = {}

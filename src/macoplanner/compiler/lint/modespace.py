@@ -15,11 +15,14 @@ from __future__ import annotations
 import itertools
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.compiler.semantics import conditions as C
 from macoplanner.compiler.semantics.symtab import SlotInfo
 from macoplanner.ir_schema import expr as X
+
+if TYPE_CHECKING:
+    from macoplanner.ir_schema import model as M
 
 ENUMERATION_LIMIT = 50_000
 
@@ -31,7 +34,7 @@ class Unsupported(Exception):
     """A predicate the decision procedure cannot read (already reported by the type checks)."""
 
 
-def modes_of(device: Any, names: list[str]) -> tuple[dict[str, C.LCond], tuple[SlotInfo, ...]]:
+def modes_of(device: M.Device, names: list[str]) -> tuple[dict[str, C.LCond], tuple[SlotInfo, ...]]:
     """The lowered predicates of `names` and the device's slots; Unsupported when some mode
     or LED of the device does not lower (the type checks report why)."""
     from macoplanner.compiler.semantics.compiled import definitions

@@ -14,9 +14,12 @@ from __future__ import annotations
 
 import random
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.compiler.semantics.values import fmt_number
+
+if TYPE_CHECKING:
+    from macoplanner.ir_schema import model as M
 
 
 @dataclass(frozen=True)
@@ -46,7 +49,7 @@ def _scalar(v: Any) -> Any:
     return v
 
 
-def procedure_tasks(device: Any, linked: Any) -> list[TaskSpec]:
+def procedure_tasks(device: M.Device, linked: Any) -> list[TaskSpec]:
     """One task per procedure with a `post` (IR `device`, its linked compiled model)."""
     from macoplanner.compiler.semantics import conditions as C
     from macoplanner.compiler.semantics.abstraction import abstract, forced

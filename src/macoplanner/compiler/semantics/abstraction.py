@@ -21,7 +21,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.compiler.semantics import conditions as C
 from macoplanner.compiler.semantics.compiled import CompiledDevice
@@ -35,6 +35,9 @@ from macoplanner.compiler.semantics.plans import (
 )
 from macoplanner.compiler.semantics.values import UNKNOWN, fmt_number, value_text
 from macoplanner.ir_schema import kinds as K
+
+if TYPE_CHECKING:
+    from macoplanner.ir_schema import model as M
 
 STALE_AFTER_S = 5.0
 CONFIDENCE_FLOOR = 0.5
@@ -286,7 +289,7 @@ def _apply_memory(b: _Builder, mem: Any, now: float | None) -> None:
             b.observed.append((f"the mode is {mem.mode}", sym.modes[mem.mode], True, ("mode",)))
 
 
-def given_document(test: Any) -> dict[str, Any]:
+def given_document(test: M.SpecTest) -> dict[str, Any]:
     """A test's `given` as an initial-state document (what Abs() reads)."""
     from macoplanner.ir_schema import expr as X
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import marshal
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.compiler.semantics import conditions as C
 from macoplanner.compiler.semantics.definitions import Definitions, verify_table
@@ -24,6 +24,9 @@ from macoplanner.compiler.semantics.unitconv import UnitTable, build_table
 from macoplanner.compiler.semantics.values import fmt_number
 from macoplanner.grammar.diagnostics import SpecError
 from macoplanner.ir_schema import kinds as K
+
+if TYPE_CHECKING:
+    from macoplanner.ir_schema import model as M
 
 
 class CompileError(SpecError):
@@ -157,7 +160,7 @@ def control_actions(c: Any) -> frozenset[str]:
     return frozenset(acts)
 
 
-def source_of(item: Any) -> Source | None:
+def source_of(item: M.Item) -> Source | None:
     p = getattr(item, "provenance", None)
     if p is None:
         return None
@@ -165,7 +168,7 @@ def source_of(item: Any) -> Source | None:
 
 
 class _Compiler:
-    def __init__(self, device: Any) -> None:
+    def __init__(self, device: M.Device) -> None:
         from macoplanner.compiler.symbols import SymbolTable, implicit_states
 
         self.device = device
@@ -523,7 +526,7 @@ class _Compiler:
         return marshal.dumps(compile(source, f"<checker:{self.device.name}>", "exec"))
 
 
-def _quantity_units(device: Any) -> set[str | None]:
+def _quantity_units(device: M.Device) -> set[str | None]:
     """Every unit written anywhere in the device (conditions, effects, tests)."""
     from macoplanner.ir_schema import expr as X
 
@@ -546,7 +549,7 @@ def _quantity_units(device: Any) -> set[str | None]:
     return out
 
 
-def definitions(device: Any) -> tuple[Symbols, bool]:
+def definitions(device: M.Device) -> tuple[Symbols, bool]:
     """The device's symbols with its modes and LEDs lowered (nothing else compiled), and
     whether they all lowered without error: lint decides mode questions on these."""
     c = _Compiler(device)
@@ -554,7 +557,7 @@ def definitions(device: Any) -> tuple[Symbols, bool]:
     return sym, not c.diags
 
 
-def compile_device(device: Any) -> CompiledDevice:
+def compile_device(device: M.Device) -> CompiledDevice:
     """Compile one IR device; raises `CompileError` with diagnostics if names or types do not
     resolve (lint reports the same problems, with more context)."""
     return _Compiler(device).compile()

@@ -14,7 +14,7 @@ the instantiation there (nothing after it can be predicted); the verifier report
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.compiler.semantics import conditions as C
 from macoplanner.compiler.semantics.linked import LinkedDevice
@@ -22,6 +22,9 @@ from macoplanner.compiler.semantics.patterns import Action
 from macoplanner.compiler.semantics.plans import normalize_call
 from macoplanner.compiler.semantics.rollout import rollout
 from macoplanner.compiler.semantics.values import UNKNOWN
+
+if TYPE_CHECKING:
+    from macoplanner.ir_schema import model as M
 
 MAX_STEPS = 500
 MAX_DEPTH = 8
@@ -34,7 +37,7 @@ class Instance:
     ended_by: str | None = None  # why the instantiation ended early, if it did
 
 
-def instantiate(linked: LinkedDevice, device: Any, name: str, x0: list[Any]) -> Instance:
+def instantiate(linked: LinkedDevice, device: M.Device, name: str, x0: list[Any]) -> Instance:
     """The plan procedure `name` of the IR `device` makes from state `x0`."""
     out = Instance()
     _run(linked, device, name, x0, out, 0)
@@ -46,7 +49,7 @@ def _holds(linked: LinkedDevice, expr: Any, s: list[Any]) -> bool | None:
     return C.eval3(C.Lowerer(cd.symbols, cd.units).lower(expr), s)
 
 
-def _run(linked: LinkedDevice, device: Any, name: str, s: list[Any], out: Instance,
+def _run(linked: LinkedDevice, device: M.Device, name: str, s: list[Any], out: Instance,
          depth: int) -> list[Any]:
     from macoplanner.ir_schema import expr as X
 
