@@ -14,11 +14,12 @@ from __future__ import annotations
 import itertools
 from typing import Any
 
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from macoplanner.compiler.semantics import conditions as C
 from macoplanner.compiler.semantics.values import UNKNOWN
+from strategies import examples
 
 # slots: 0, 1 enums over {P, Q, R}; 2, 3 booleans; 4, 5 numbers. A = (pattern bits, $value,
 # $seconds) with numeric arguments.
@@ -94,6 +95,12 @@ def test_kleene_connectives_restrict_to_the_python_keywords() -> None:
             assert fn(*args) is expected
 
 
+# Each example generates and compiles Python for its condition (~7 ms): a fixed share of the
+# profile, like the other properties that build code or specs per example.
+PER_CONDITION = settings(max_examples=examples(2_000), deadline=None)
+
+
+@PER_CONDITION
 @given(lowered, states, actions)
 def test_generated_code_and_interpreter_agree_on_known_states(
         c: C.LCond, s: list[Any], A: tuple[Any, ...]) -> None:
@@ -104,6 +111,7 @@ def test_generated_code_and_interpreter_agree_on_known_states(
     assert three(s, A) is v
 
 
+@PER_CONDITION
 @given(lowered, partial_states(), actions)
 def test_kleene_is_sound_and_generated_three_valued_code_agrees(
         c: C.LCond, s: list[Any], A: tuple[Any, ...]) -> None:

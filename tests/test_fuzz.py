@@ -199,9 +199,13 @@ def test_a_crash_is_found_and_shrunk_to_the_step_that_causes_it(
         if info["optimized"]["outcome"] == "crash":
             crashes.append(json.loads(Path(p).read_text()))
     assert crashes
+    # The crash alone shrinks to one rotate from the default state; a crash together with
+    # something else (a step the reference refuses as input) keeps what shows that too.
+    assert any(plan["initial_state"] == {} and [s["action"] for s in plan["steps"]]
+               == ["rotate"] for plan in crashes), crashes
+    c = checks("motor_drive")
     for plan in crashes:
-        assert plan["initial_state"] == {}
-        assert [s["action"] for s in plan["steps"]] == ["rotate"], plan
+        _assert_one_minimal(c, plan)
 
 
 def _drawn(name: str, seed: int, n: int) -> list[dict[str, Any]]:

@@ -46,7 +46,10 @@ def test_until_chains_to_64_have_n_plus_2_states() -> None:
 def test_until_chains_agree_with_the_reference(data: st.DataObject) -> None:
     d = _chains()[data.draw(st.integers(0, TOP - 1), label="n - 1")]
     n = len(d.atoms) - 1
-    # letters with few atoms, so that traces often stay inside the chain for a while
-    letter = st.frozensets(st.integers(0, n).map(lambda i: f"u{i}"), max_size=2)
-    trace = data.draw(st.lists(letter, min_size=1, max_size=min(n + 3, 24)), label="trace")
+    # letters with few atoms, so that traces often stay inside the chain for a while; short
+    # enough for the textbook evaluator (quadratic in the trace per until) at 10,000 examples
+    # (a letter is two drawn indices, -1 for none: cheaper to draw than a set strategy)
+    pair = st.tuples(st.integers(-1, n), st.integers(-1, n))
+    drawn = data.draw(st.lists(pair, min_size=1, max_size=min(n + 3, 12)), label="trace")
+    trace = [frozenset(f"u{i}" for i in p if i >= 0) for p in drawn]
     assert d.accepts(trace) == holds(d.formula, trace)  # type: ignore[arg-type]
