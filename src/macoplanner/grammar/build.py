@@ -7,13 +7,13 @@ the typed IR from a tree, rule formulas included, so nothing downstream re-parse
 from __future__ import annotations
 
 import dataclasses
-import re
 from dataclasses import dataclass, field
 from typing import Any
 
 from lark import Token, v_args
 from lark.visitors import Transformer_NonRecursive
 
+from macoplanner.grammar.build_decl import At, Declarations, unquote
 from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import ltlf as L
 from macoplanner.ir_schema import model as M
@@ -26,15 +26,11 @@ class DeviceBlock:
 
     name: str
     span: Span
+    name_span: Span
     items: list[Any] = field(default_factory=list)
 
 
-def _unquote(s: str) -> str:
-    body = s[1:-1]
-    return re.sub(r"\\(.)", lambda m: {"n": "\n", "t": "\t"}.get(m.group(1), m.group(1)), body)
-
-
-class Build(Transformer_NonRecursive):
+class Build(Declarations, Transformer_NonRecursive):
     """Bottom-up construction of IR nodes; every node gets the span of its subtree.
 
     Not recursive, so formulas nest as deep as the driver allows.
@@ -43,23 +39,6 @@ class Build(Transformer_NonRecursive):
     def __init__(self, file: str):
         super().__init__(visit_tokens=False)
         self.file = file
-
-    def _span(self, meta: Any) -> Span | None:
-        if getattr(meta, "empty", True):
-            return None
-        return Span(file=self.file, line=meta.line, column=meta.column,
-                    end_line=meta.end_line, end_column=meta.end_column)
-
-    def _tspan(self, tok: Token) -> Span:
-        return Span(file=self.file, line=tok.line, column=tok.column,
-                    end_line=tok.end_line, end_column=tok.end_column)
-
-    @staticmethod
-    def _split(children: list[Any], cls: type) -> tuple[list[Any], Any]:
-        """Separate a trailing provenance (or other marker) from a node's children."""
-        if children and isinstance(children[-1], cls):
-            return children[:-1], children[-1]
-        return children, None
 
     # -- literals, operands, expressions
     @v_args(meta=True)
@@ -74,12 +53,9 @@ class Build(Transformer_NonRecursive):
     def false(self, meta, c):
         return X.BoolLit(value=False, span=self._span(meta))
 
-    def unit(self, c):
-        return str(c[0])
-
     @v_args(meta=True)
     def quantity(self, meta, c):
-        return X.Quantity(value=float(c[0]), unit=c[1] if len(c) > 1 else None,
+        return X.Quantity(value=float(c[0]), unit=c[1].value if len(c) > 1 else None,
                           span=self._span(meta))
 
     @v_args(meta=True)
@@ -138,20 +114,23 @@ class Build(Transformer_NonRecursive):
         return X.Pattern(primitive=c[0], target=c[1] if len(c) > 1 else None, value=value,
                          span=self._span(meta))
 
-    def _call(self, meta, primitive: str, **kw) -> M.ActionCall:
+    def _call(self, meta, primitive: str, target: Token | None = None,
+              **kw) -> M.ActionCall:
+        if target is not None:
+            kw.update(target=str(target), spans={"target": self._tspan(target)})
         return M.ActionCall(primitive=primitive, span=self._span(meta), **kw)
 
     @v_args(meta=True)
     def prim_move_to(self, meta, c):
-        return self._call(meta, "move_to", target=str(c[0]))
+        return self._call(meta, "move_to", c[0])
 
     @v_args(meta=True)
     def prim_press(self, meta, c):
-        return self._call(meta, "press", target=str(c[0]))
+        return self._call(meta, "press", c[0])
 
     @v_args(meta=True)
     def prim_toggle(self, meta, c):
-        return self._call(meta, "toggle", target=str(c[0]),
+        return self._call(meta, "toggle", c[0],
                           value=X.Ref(name=str(c[1]), span=self._tspan(c[1])))
 
     @v_args(meta=True)
@@ -159,7 +138,7 @@ class Build(Transformer_NonRecursive):
         v = c[1]
         if isinstance(v, Token):
             v = X.Ref(name=str(v), span=self._tspan(v))
-        return self._call(meta, "rotate", target=str(c[0]), value=v)
+        return self._call(meta, "rotate", c[0], value=v)
 
     @v_args(meta=True)
     def prim_verify(self, meta, c):
@@ -173,13 +152,18 @@ class Build(Transformer_NonRecursive):
     @v_args(meta=True)
     def prov(self, meta, c):
         alias = str(c[0])
-        nums = [int(x) for x in c[1:] if isinstance(x, Token) and x.type == "INT"]
-        quote = next((_unquote(str(x)) for x in c[1:]
-                      if isinstance(x, Token) and x.type == "STRING"), None)
+        ints = [x for x in c[1:] if x.type == "INT"]
+        nums = [int(x) for x in ints]
+        quoted = next((x for x in c[1:] if x.type == "STRING"), None)
         lines = (nums[0], nums[1] if len(nums) > 1 else nums[0])
+        spans = {"manual": self._tspan(c[0]), "lines": self._tspan(ints[0]).model_copy(
+            update={"end_line": ints[-1].end_line, "end_column": ints[-1].end_column})}
+        if quoted is not None:
+            spans["quote"] = self._tspan(quoted)
         # `file` is filled in by the loader, which knows the manual declarations.
-        return M.Provenance(manual=alias, file="", lines=lines, quote=quote,
-                            span=self._span(meta))
+        return M.Provenance(manual=alias, file="", lines=lines,
+                            quote=quoted and unquote(str(quoted)), span=self._span(meta),
+                            spans=spans)
 
     def _item(self, meta, cls, children, **kw):
         children, prov = self._split(list(children), M.Provenance)
@@ -188,143 +172,22 @@ class Build(Transformer_NonRecursive):
     # -- header
     @v_args(meta=True)
     def title(self, meta, c):
-        return ("title", _unquote(str(c[0])))
+        return ("title", unquote(str(c[0])))
 
     @v_args(meta=True)
     def manual(self, meta, c):
-        return M.Manual(alias=str(c[0]), path=_unquote(str(c[1])), file="",
-                        span=self._span(meta))
+        return M.Manual(alias=str(c[0]), path=unquote(str(c[1])), file="",
+                        span=self._span(meta), spans={"alias": self._tspan(c[0])})
 
     @v_args(meta=True)
     def include(self, meta, c):
-        return ("include", _unquote(str(c[0])), self._span(meta))
-
-    # -- states
-    def enum_type(self, c):
-        return ("enum", tuple(str(x) for x in c), None, None)
-
-    def bool_type(self, c):
-        return ("bool", (), None, None)
-
-    def interval(self, c):
-        return (float(c[0]), float(c[1]))
-
-    def number_type(self, c):
-        unit = next((x for x in c if isinstance(x, str) and not isinstance(x, tuple)), None)
-        rng = next((x for x in c if isinstance(x, tuple)), None)
-        return ("number", (), unit, rng)
-
-    @v_args(meta=True)
-    def state(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        kind, values, unit, rng = c[1]
-        default = c[2] if len(c) > 2 else None
-        return M.StateVar(name=str(c[0]), type=kind, values=values, unit=unit, range=rng,
-                          default=default, span=self._span(meta), provenance=prov)
-
-    # -- controls
-    def control_kind(self, c):
-        return ("kind", str(c[0]))
-
-    def positions(self, c):
-        return ("positions", tuple(str(x) for x in c))
-
-    def interval_unit(self, c):
-        return ("range", c[0], c[1] if len(c) > 1 else None)
-
-    def control_body(self, c):
-        return ("body", c)
-
-    def label(self, c):
-        return ("label", _unquote(str(c[0])))
-
-    def alias(self, c):
-        return ("aliases", tuple(_unquote(str(x)) for x in c))
-
-    def _pair_unit(self, c):
-        nums = [float(x) for x in c if isinstance(x, Token)]
-        unit = next((x for x in c if isinstance(x, str) and not isinstance(x, Token)), None)
-        return nums, unit
-
-    def at(self, c):
-        nums, unit = self._pair_unit(c)
-        return ("geom", {"at": (nums[0], nums[1]), "at_unit": unit})
-
-    def size(self, c):
-        nums, unit = self._pair_unit(c)
-        size = (nums[0], nums[1] if len(nums) > 1 else nums[0])
-        geom: dict[str, Any] = {"size": size, "size_unit": unit}
-        if len(nums) == 1:
-            geom["shape"] = "round"
-        return ("geom", geom)
-
-    def rotation(self, c):
-        nums, unit = self._pair_unit(c)
-        return ("geom", {"rotation": (nums[0], nums[1]), "rotation_unit": unit})
-
-    def shape(self, c):
-        return ("geom", {"shape": str(c[0])})
-
-    def color(self, c):
-        return ("geom", {"color": str(c[0])})
-
-    def stroke(self, c):
-        return ("geom", {"stroke": c[0]})
-
-    def travel(self, c):
-        return ("geom", {"travel": c[0]})
-
-    def force(self, c):
-        return ("geom", {"force": c[0]})
-
-    def bind(self, c):
-        return ("bind", str(c[0]))
-
-    def lit(self, c):
-        return ("lit", c[0])
-
-    def shows(self, c):
-        return ("shows", str(c[0]))
-
-    def readonly(self, c):
-        return ("readonly", True)
-
-    def default_pos(self, c):
-        return ("default", str(c[0]))
-
-    @v_args(meta=True)
-    def control(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        kw: dict[str, Any] = {"name": str(c[0])}
-        geom: dict[str, Any] = {}
-        explicit_shape = False
-        for part in c[1:]:
-            tag = part[0]
-            if tag == "kind":
-                kw["kind"] = part[1]
-            elif tag == "positions":
-                kw["positions"] = part[1]
-            elif tag == "range":
-                kw["range"], kw["unit"] = part[1], part[2]
-            elif tag == "body":
-                for attr in part[1]:
-                    if attr[0] == "geom":
-                        g = dict(attr[1])
-                        if "shape" in g and "size" not in g:
-                            explicit_shape = True
-                        elif explicit_shape:
-                            g.pop("shape", None)
-                        geom.update(g)
-                    else:
-                        kw[attr[0]] = attr[1]
-        return M.Control(geometry=M.Geometry(**geom), span=self._span(meta), provenance=prov,
-                         **kw)
+        return ("include", unquote(str(c[0])), self._span(meta))
 
     # -- action model
     @v_args(meta=True)
     def requires(self, meta, c):
         c, prov = self._split(list(c), M.Provenance)
-        msg = _unquote(str(c[1])) if len(c) > 1 else None
+        msg = unquote(str(c[1])) if len(c) > 1 else None
         return M.Requirement(condition=c[0], message=msg, span=self._span(meta), provenance=prov)
 
     def effect_op(self, c):
@@ -335,7 +198,7 @@ class Build(Transformer_NonRecursive):
         c, prov = self._split(list(c), M.Provenance)
         return M.Effect(var=str(c[0]), op=c[1], value=self._operand(c[2]),
                         when=c[3] if len(c) > 3 else None, span=self._span(meta),
-                        provenance=prov)
+                        provenance=prov, spans={"var": self._tspan(c[0])})
 
     @v_args(meta=True)
     def action(self, meta, c):
@@ -351,16 +214,18 @@ class Build(Transformer_NonRecursive):
     def auto(self, meta, c):
         c, prov = self._split(list(c), M.Provenance)
         return M.AutoTransition(name=str(c[0]), when=c[1], effects=tuple(c[2:]),
-                                span=self._span(meta), provenance=prov)
+                                span=self._span(meta), provenance=prov,
+                                spans=self._named(c[0]))
 
     # -- modes, FSMs
     @v_args(meta=True)
     def mode(self, meta, c):
         c, prov = self._split(list(c), M.Provenance)
-        return M.Mode(name=str(c[0]), predicate=c[1], span=self._span(meta), provenance=prov)
+        return M.Mode(name=str(c[0]), predicate=c[1], span=self._span(meta), provenance=prov,
+                      spans=self._named(c[0]))
 
     def fsm_initial(self, c):
-        return ("initial", str(c[0]))
+        return At(str(c[0]), self._tspan(c[0]))
 
     def auto_trigger(self, c):
         return "auto"
@@ -368,21 +233,26 @@ class Build(Transformer_NonRecursive):
     @v_args(meta=True)
     def transition(self, meta, c):
         c, prov = self._split(list(c), M.Provenance)
-        names = [str(x) for x in c if isinstance(x, Token)]
+        names = [x for x in c if isinstance(x, Token)]
         rest = [x for x in c if not isinstance(x, Token)]
         trigger = rest[0]
         guard = rest[1] if len(rest) > 1 else None
-        return M.FsmTransition(sources=tuple(names[:-1]), target=names[-1],
+        return M.FsmTransition(sources=tuple(str(x) for x in names[:-1]), target=str(names[-1]),
                                trigger=None if trigger == "auto" else trigger, guard=guard,
-                               span=self._span(meta), provenance=prov)
+                               span=self._span(meta), provenance=prov,
+                               spans={**self._listed("sources", names[:-1]),
+                                      "target": self._tspan(names[-1])})
 
     @v_args(meta=True)
     def fsm(self, meta, c):
         c, prov = self._split(list(c), M.Provenance)
-        initial = next((x[1] for x in c[1:] if isinstance(x, tuple)), None)
-        return M.Fsm(name=str(c[0]), initial=initial,
+        initial = next((x for x in c[1:] if isinstance(x, At)), None)
+        spans = self._named(c[0])
+        if initial is not None and initial.span is not None:
+            spans["initial"] = initial.span
+        return M.Fsm(name=str(c[0]), initial=initial and initial.value,
                      transitions=tuple(x for x in c[1:] if isinstance(x, M.FsmTransition)),
-                     span=self._span(meta), provenance=prov)
+                     span=self._span(meta), provenance=prov, spans=spans)
 
     # -- procedures
     @v_args(meta=True)
@@ -405,16 +275,16 @@ class Build(Transformer_NonRecursive):
         return ("post", c[0])
 
     def branch_abort(self, c):
-        return M.Branch(kind="abort")
+        return At(M.Branch(kind="abort"), None)
 
     def branch_goto(self, c):
-        return M.Branch(kind="goto", step=int(c[0]))
+        return At(M.Branch(kind="goto", step=int(c[0])), self._tspan(c[0]))
 
     def branch_run(self, c):
-        return M.Branch(kind="run", procedure=str(c[0]))
+        return At(M.Branch(kind="run", procedure=str(c[0])), self._tspan(c[0]))
 
     def step_guard(self, c):
-        return ("guard", M.Guard(condition=c[0], branch=c[1]))
+        return ("guard", M.Guard(condition=c[0], branch=c[1].value), c[1].span)
 
     def step_retry(self, c):
         return ("retry", int(c[0]), c[1] if len(c) > 1 else None)
@@ -423,17 +293,20 @@ class Build(Transformer_NonRecursive):
     def step(self, meta, c):
         c, prov = self._split(list(c), M.Provenance)
         kw: dict[str, Any] = {"index": int(c[0]), "action": c[1]}
+        spans = {"index": self._tspan(c[0])}
         for clause in c[2:]:
             if clause[0] == "retry":
                 kw["retry"], kw["retry_every"] = clause[1], clause[2]
             else:
                 kw[clause[0]] = clause[1]
-        return M.ProcStep(span=self._span(meta), provenance=prov, **kw)
+            if clause[0] == "guard" and clause[2] is not None:
+                spans["branch"] = clause[2]
+        return M.ProcStep(span=self._span(meta), provenance=prov, spans=spans, **kw)
 
     @v_args(meta=True)
     def procedure(self, meta, c):
         c, prov = self._split(list(c), M.Provenance)
-        kw: dict[str, Any] = {"name": str(c[0]), "title": _unquote(str(c[1]))}
+        kw: dict[str, Any] = {"name": str(c[0]), "title": unquote(str(c[1]))}
         steps = []
         for part in c[2:]:
             if isinstance(part, M.ProcStep):
@@ -441,49 +314,29 @@ class Build(Transformer_NonRecursive):
             else:
                 tag, e, span, p = part
                 kw[tag], kw[f"{tag}_span"], kw[f"{tag}_provenance"] = e, span, p
-        return M.Procedure(steps=tuple(steps), span=self._span(meta), provenance=prov, **kw)
+        return M.Procedure(steps=tuple(steps), span=self._span(meta), provenance=prov,
+                           spans=self._named(c[0]), **kw)
 
     # -- S, P, G
     @v_args(meta=True)
     def safety(self, meta, c):
         c, prov = self._split(list(c), M.Provenance)
         return M.SafetyClause(name=str(c[0]), trigger=c[1], forbid=tuple(c[2:]),
-                              span=self._span(meta), provenance=prov)
-
-    def param_nominal(self, c):
-        return ("nominal", c[0])
-
-    def param_tolerance(self, c):
-        return ("tolerance", c[0])
-
-    def param_for(self, c):
-        return ("applies_to", str(c[0]))
-
-    def param_cue(self, c):
-        return ("cue", _unquote(str(c[0])))
-
-    @v_args(meta=True)
-    def parameter(self, meta, c):
-        c, prov = self._split(list(c), M.Provenance)
-        kw: dict[str, Any] = {"name": str(c[0]), "interval": c[1]}
-        for part in c[2:]:
-            if isinstance(part, tuple):
-                kw[part[0]] = part[1]
-            else:
-                kw["unit"] = part
-        return M.Parameter(span=self._span(meta), provenance=prov, **kw)
+                              span=self._span(meta), provenance=prov, spans=self._named(c[0]))
 
     @v_args(meta=True)
     def relation(self, meta, c):
         c, prov = self._split(list(c), M.Provenance)
         return M.Relation(source=str(c[0]), relation=str(c[1]), target=str(c[2]),
-                          span=self._span(meta), provenance=prov)
+                          span=self._span(meta), provenance=prov,
+                          spans={k: self._tspan(t) for k, t in
+                                 zip(("source", "relation", "target"), c, strict=False)})
 
     # -- rules: each template's formula is built here, as a tree, next to its arguments
     def _rule(self, meta, c, template, args, formula):
         c, prov = self._split(list(c), M.Provenance)
         return M.Rule(name=str(c[0]), template=template, formula=formula, args=tuple(args),
-                      span=self._span(meta), provenance=prov)
+                      span=self._span(meta), provenance=prov, spans=self._named(c[0]))
 
     @v_args(meta=True)
     def rule_ltl(self, meta, c):
@@ -534,20 +387,23 @@ class Build(Transformer_NonRecursive):
 
     # -- tests
     def assignment(self, c):
-        return (str(c[0]), c[1])
+        return (c[0], c[1])
 
     def given(self, c):
-        return ("given", dict(c))
+        """Later assignments to a name win, its span with it."""
+        return ("given", {str(k): v for k, v in c},
+                {f"given.{k}": self._tspan(k) for k, _ in c})
 
     def test_steps(self, c):
-        return ("steps", tuple(c))
+        return ("steps", tuple(c), {})
 
     def test_run(self, c):
-        return ("run", str(c[0]))
+        return ("run", str(c[0]), {"run": self._tspan(c[0])})
 
     @v_args(meta=True)
     def expected_violation(self, meta, c):
-        return M.ExpectedViolation(rule=str(c[0]), step=int(c[1]), span=self._span(meta))
+        return M.ExpectedViolation(rule=str(c[0]), step=int(c[1]), span=self._span(meta),
+                                   spans={"rule": self._tspan(c[0]), "step": self._tspan(c[1])})
 
     def expect_accepted(self, c):
         return ("expect", "accepted", ())
@@ -558,17 +414,20 @@ class Build(Transformer_NonRecursive):
     @v_args(meta=True)
     def test(self, meta, c):
         kw: dict[str, Any] = {"name": str(c[0])}
+        spans = self._named(c[0])
         for part in c[1:]:
             if part[0] == "expect":
                 kw["expect"], kw["expected"] = part[1], part[2]
             else:
                 kw[part[0]] = part[1]
-        return M.SpecTest(span=self._span(meta), **kw)
+                spans.update(part[2])
+        return M.SpecTest(span=self._span(meta), spans=spans, **kw)
 
     # -- device and file
     @v_args(meta=True)
     def device(self, meta, c):
-        return DeviceBlock(name=str(c[0]), span=self._span(meta), items=list(c[1:]))
+        return DeviceBlock(name=str(c[0]), span=self._span(meta), name_span=self._tspan(c[0]),
+                           items=list(c[1:]))
 
     def start(self, c):
         return list(c)

@@ -149,7 +149,7 @@ def _merge(name: str, parts: list[tuple[str, DeviceBlock]]) -> M.Device:
     first = parts[0][1]
     return M.Device(
         name=name, title=title, files=tuple(dict.fromkeys(f for f, _ in parts)),
-        manuals=tuple(manuals), span=first.span,
+        manuals=tuple(manuals), span=first.span, spans={"name": first.name_span},
         **{k: tuple(v) for k, v in cats.items()},
     )
 

@@ -16,7 +16,7 @@ from macoplanner.ir_schema.span import Span
 
 
 def _is_span_key(key: object) -> bool:
-    return isinstance(key, str) and (key == "span" or key.endswith("_span"))
+    return isinstance(key, str) and (key in ("span", "spans") or key.endswith("_span"))
 
 
 def _strip(data: Any) -> Any:
@@ -29,7 +29,8 @@ def _strip(data: Any) -> Any:
 
 def semantic_dump(obj: Any) -> Any:
     """Dump `obj` (a pydantic model, a dataclass such as a parsed block, or lists, tuples and
-    dicts of them) to plain data, dropping every `span` / `*_span` key and every Span value."""
+    dicts of them) to plain data, dropping every `span`, `spans` and `*_span` key and every
+    Span value."""
     if isinstance(obj, Span):
         return None
     if isinstance(obj, BaseModel):

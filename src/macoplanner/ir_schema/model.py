@@ -20,7 +20,16 @@ class _Model(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
 
-class Provenance(_Model):
+class _Named(_Model):
+    """Where the names an item declares or references are written, so diagnostics point at a
+    name without searching the source. Keyed by role: `name`, a field (`bind`, `target`), a
+    field and index (`values.1`, `sources.0`), `given.VAR`, or `kw.WORD` for a clause keyword.
+    Positional like `span`: comparison by meaning (ir_schema.compare) drops it."""
+
+    spans: dict[str, Span] = Field(default_factory=dict)
+
+
+class Provenance(_Named):
     """ℓ(i) = (manual file, line span, optional quote)."""
 
     manual: str = Field(description="alias of the manual declared in the device")
@@ -30,7 +39,7 @@ class Provenance(_Model):
     span: Span | None = None
 
 
-class Item(_Model):
+class Item(_Named):
     span: Span | None = None
     provenance: Provenance | None = None
 
@@ -38,7 +47,7 @@ class Item(_Model):
 # ------------------------------------------------------------------ device vocabulary
 
 
-class Manual(_Model):
+class Manual(_Named):
     alias: str
     path: str = Field(description="as written in the spec")
     file: str = Field(description="resolved path")

@@ -22,14 +22,6 @@ ITEM_KIND: dict[type, str] = {
     M.FsmTransition: "transition", M.Requirement: "requirement",
 }
 
-# Keyword that opens each named item, so its name can be found right after it.
-ITEM_KEYWORD: dict[type, str] = {
-    M.StateVar: "state", M.Control: "control", M.AutoTransition: "auto", M.Mode: "mode",
-    M.Fsm: "fsm", M.Procedure: "procedure", M.SafetyClause: "safety",
-    M.Parameter: "parameter", M.Rule: "rule", M.SpecTest: "test",
-}
-
-
 @dataclass
 class Lint:
     """Lint state of one device; checks call `report` and the locating helpers."""
@@ -63,23 +55,15 @@ class Lint:
         file = self.device.files[0] if self.device.files else "<spec>"
         return Where(file, 1, 1, 1, 2)
 
-    # -- locating names stored as strings
-    def name_at(self, span: Span | None, name: str, *, after: str | None = None,
-                nth: int = 1) -> Where | Span | None:
-        """Where `name` is written inside `span` (falling back to the span itself)."""
-        if span is None:
-            return None
-        src = self.sources.get(span.file)
-        found = src.find(span, name, after=after, nth=nth) if src else None
-        return found or span
+    # -- locating names: the parser records where each is written (`spans`)
+    @staticmethod
+    def at(item: M.Item | M.Manual | M.Provenance, role: str) -> Span | None:
+        """Where the name in `role` of `item` is written, else the whole item."""
+        return item.spans.get(role) or item.span
 
-    def item_name(self, item: M.Item) -> Where | Span | None:
+    def item_name(self, item: M.Item) -> Span | None:
         """The declared name of a named item, e.g. `engine` in `state engine: ...`."""
-        name = getattr(item, "name", None)
-        keyword = ITEM_KEYWORD.get(type(item))
-        if name is None or item.span is None:
-            return item.span
-        return self.name_at(item.span, name, after=keyword)
+        return self.at(item, "name")
 
     def anchor(self, item: M.Item) -> Where | Span | None:
         """A short location for a whole item: its name, or its pattern for action rules."""

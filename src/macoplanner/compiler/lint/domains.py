@@ -16,7 +16,6 @@ from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import kinds as K
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema import units as U
-from macoplanner.ir_schema.span import Span
 
 # Geometry attributes and the dimension their unit must have (a reference unit of it).
 _GEOMETRY_UNITS = (("stroke", "mm"), ("travel", "mm"), ("force", "N"))
@@ -31,24 +30,21 @@ def check_declarations(lint: Lint, types: Types) -> None:
         _parameter(lint, types, p)
 
 
-def _interval(lint: Lint, span: Span | None, rng: tuple[float, float] | None,
-              what: str) -> bool:
+def _interval(lint: Lint, item: M.Item, rng: tuple[float, float] | None, what: str) -> bool:
     if rng is None or rng[0] <= rng[1]:
         return True
-    where = lint.sources[span.file].find_regex(span, r"\[[^\]\n]*\]") if span and \
-        span.file in lint.sources else None
-    lint.report("E015", where or span, f"the range of {what} is inverted: "
+    lint.report("E015", lint.at(item, "range"), f"the range of {what} is inverted: "
                 f"[{X.fmt_number(rng[0])}, {X.fmt_number(rng[1])}]",
                 "write the lower bound first")
     return False
 
 
-def _unit_decl(lint: Lint, span: Span | None, unit: str | None, after: str,
+def _unit_decl(lint: Lint, item: M.Item, unit: str | None, role: str,
                dimension_of: str | None = None, what: str = "") -> bool:
     """A declared unit: known to pint, and of the dimension of `dimension_of` if given."""
     if unit is None:
         return True
-    where = lint.name_at(span, unit, after=after) if unit != "%" else span
+    where = lint.at(item, role)
     if not U.is_unit(unit):
         lint.report("E014", where, f"unknown unit '{unit}'",
                     "units are pint units: s, min, h, mm, deg, degC, Hz, rpm, N, V, mW, %")
@@ -60,12 +56,12 @@ def _unit_decl(lint: Lint, span: Span | None, unit: str | None, after: str,
     return True
 
 
-def _duplicates(lint: Lint, span: Span | None, values: tuple[str, ...], after: str,
+def _duplicates(lint: Lint, item: M.Item, values: tuple[str, ...], field: str,
                 what: str) -> None:
     seen: set[str] = set()
-    for v in values:
+    for i, v in enumerate(values):
         if v in seen:
-            lint.report("E011", lint.name_at(span, v, after=after, nth=2),
+            lint.report("E011", lint.at(item, f"{field}.{i}"),
                         f"'{v}' is listed twice in {what}")
         seen.add(v)
 
@@ -74,9 +70,9 @@ def _duplicates(lint: Lint, span: Span | None, values: tuple[str, ...], after: s
 
 
 def _state(lint: Lint, types: Types, s: M.StateVar) -> None:
-    _duplicates(lint, s.span, s.values, "{", f"the values of {s.name}")
-    unit_ok = _unit_decl(lint, s.span, s.unit, ":")
-    range_ok = _interval(lint, s.span, s.range, s.name)
+    _duplicates(lint, s, s.values, "values", f"the values of {s.name}")
+    unit_ok = _unit_decl(lint, s, s.unit, "unit")
+    range_ok = _interval(lint, s, s.range, s.name)
     d = s.default
     if d is None:
         return
@@ -97,27 +93,27 @@ def _state(lint: Lint, types: Types, s: M.StateVar) -> None:
 def _control(lint: Lint, types: Types, c: M.Control) -> None:
     kind_ok = c.kind in K.KINDS
     if not kind_ok:
-        lint.report("E010", lint.name_at(c.span, c.kind, after=":"),
+        lint.report("E010", lint.at(c, "kind"),
                     f"unknown control kind '{c.kind}'",
                     lint.suggest(c.kind, K.KINDS)
                     or f"the kinds are {_list(list(K.KINDS))}")
-    _duplicates(lint, c.span, c.positions, "{", f"the positions of {c.name}")
-    _unit_decl(lint, c.span, c.unit, "]")
-    _interval(lint, c.span, c.range, c.name)
+    _duplicates(lint, c, c.positions, "positions", f"the positions of {c.name}")
+    _unit_decl(lint, c, c.unit, "unit")
+    _interval(lint, c, c.range, c.name)
     if kind_ok:
         _control_shape(lint, c)
     state = lint.device.state(c.bind) if c.bind else None
     if c.bind:
         _binding(lint, c, state)
     if c.shows:
-        where = lint.name_at(c.span, c.shows, after="shows")
+        where = lint.at(c, "shows")
         if lint.device.state(c.shows) is None:
             lint.report("E010", where, f"undefined state variable '{c.shows}'",
                         lint.suggest(c.shows, lint.symbols.names("state")))
     if c.default is not None:
         values = state.values if state is not None and state.type == "enum" else c.positions
         if c.default not in values:
-            lint.report("E016", lint.name_at(c.span, c.default, after="default"),
+            lint.report("E016", lint.at(c, "default"),
                         f"the default '{c.default}' is not a position of {c.name}",
                         lint.suggest(c.default, values) or (f"the positions are {_list(values)}"
                                                             if values else None))
@@ -154,18 +150,18 @@ def _control_shape(lint: Lint, c: M.Control) -> None:
         lint.report("E019", where, f"the {k.noun} {c.name} does not say what it shows",
                     "add `shows VARIABLE` to its body")
     if c.shows is not None and k.shows is None:
-        lint.report("E019", lint.name_at(c.span, "shows"), f"{c.name} is {_a(c.kind)}; only "
+        lint.report("E019", lint.at(c, "kw.shows"), f"{c.name} is {_a(c.kind)}; only "
                     f"{K.plurals(lambda o: o.shows is not None)} have `shows`")
     size = c.geometry.size
     if size is not None and (size[0] <= 0 or size[1] <= 0):
-        lint.report("E019", lint.name_at(c.span, "size"), f"the size of {c.name} must be "
+        lint.report("E019", lint.at(c, "kw.size"), f"the size of {c.name} must be "
                     "positive")
 
 
 def _binding(lint: Lint, c: M.Control, state: M.StateVar | None) -> None:
     """`bind VAR`: the control's setting is VAR, so their domains must agree (E018)."""
     assert c.bind is not None
-    where = lint.name_at(c.span, c.bind, after="bind")
+    where = lint.at(c, "bind")
     if state is None:
         s = lint.symbols.get(c.bind)
         lint.report("E010", where, f"undefined state variable '{c.bind}'",
@@ -209,11 +205,11 @@ def _binding(lint: Lint, c: M.Control, state: M.StateVar | None) -> None:
 
 def _geometry(lint: Lint, c: M.Control) -> None:
     g = c.geometry
-    _unit_decl(lint, c.span, g.at_unit, "at", "mm", f"the position of {c.name}")
-    _unit_decl(lint, c.span, g.size_unit, "size", "mm", f"the size of {c.name}")
-    _unit_decl(lint, c.span, g.rotation_unit, "rotation", "deg", f"the rotation of {c.name}")
+    _unit_decl(lint, c, g.at_unit, "at_unit", "mm", f"the position of {c.name}")
+    _unit_decl(lint, c, g.size_unit, "size_unit", "mm", f"the size of {c.name}")
+    _unit_decl(lint, c, g.rotation_unit, "rotation_unit", "deg", f"the rotation of {c.name}")
     if g.rotation is not None and g.rotation[0] > g.rotation[1]:
-        lint.report("E015", lint.name_at(c.span, "rotation"), f"the rotation range of {c.name} "
+        lint.report("E015", lint.at(c, "kw.rotation"), f"the rotation range of {c.name} "
                     "is inverted", "write the lower bound first")
     for attr, ref in _GEOMETRY_UNITS:
         q: X.Quantity | None = getattr(g, attr)
@@ -233,8 +229,8 @@ def _geometry(lint: Lint, c: M.Control) -> None:
 
 
 def _parameter(lint: Lint, types: Types, p: M.Parameter) -> None:
-    unit_ok = _unit_decl(lint, p.span, p.unit, "]")
-    range_ok = _interval(lint, p.span, p.interval, p.name)
+    unit_ok = _unit_decl(lint, p, p.unit, "unit")
+    range_ok = _interval(lint, p, p.interval, p.name)
     t = VType("number", unit=p.unit if unit_ok else None, range=p.interval, what=p.name)
     if p.nominal is not None and unit_ok and types.fits(t, p.nominal) and range_ok:
         types.in_range(t, p.nominal, "E015")
@@ -245,7 +241,7 @@ def _parameter(lint: Lint, types: Types, p: M.Parameter) -> None:
                     "a tolerance widens the range on both sides: write it positive")
     if p.applies_to is None:
         return
-    where = lint.name_at(p.span, p.applies_to, after="for")
+    where = lint.at(p, "applies_to")
     sym = lint.symbols.get(p.applies_to)
     if sym is None or sym.kind not in ("state", "control"):
         pool = lint.symbols.names("state", "control")

@@ -97,14 +97,14 @@ def _fsm(lint: Lint, types: Types, f: M.Fsm, cyclic: set[str]) -> None:
         return False
 
     initial_ok = f.initial is not None and known(
-        f.initial, lint.name_at(f.span, f.initial, after="initial"))
+        f.initial, lint.at(f, "initial"))
     if f.initial is None:
         lint.report("E023", lint.item_name(f), f"fsm {f.name} declares no initial mode",
                     "add `initial MODE` to its body")
     for t in f.transitions:
-        for s in t.sources:
-            known(s, lint.name_at(t.span, s, after="transition"))
-        known(t.target, lint.name_at(t.span, t.target, after="->"))
+        for i, s in enumerate(t.sources):
+            known(s, lint.at(t, f"sources.{i}"))
+        known(t.target, lint.at(t, "target"))
         if t.trigger is not None:
             types.pattern(t.trigger)
         types.condition(t.guard)
@@ -135,7 +135,8 @@ def _reachability(lint: Lint, f: M.Fsm, names: list[str]) -> None:
         if n in seen:
             continue
         t = next(t for t in f.transitions if n in t.sources or n == t.target)
-        lint.report("E020", lint.name_at(t.span, n), f"mode {n} of fsm {f.name} cannot be "
+        role = f"sources.{t.sources.index(n)}" if n in t.sources else "target"
+        lint.report("E020", lint.at(t, role), f"mode {n} of fsm {f.name} cannot be "
                     f"reached from its initial mode {f.initial}",
                     f"no transition leads into {n} from a reachable mode")
 

@@ -22,7 +22,7 @@ def check_names(lint: Lint) -> None:
     seen: dict[str, M.Manual] = {}
     for m in lint.device.manuals:
         if m.alias in seen:
-            lint.report("E011", lint.name_at(m.span, m.alias, after="manual"),
+            lint.report("E011", lint.at(m, "alias"),
                         f"the manual alias '{m.alias}' is declared twice",
                         f"it is already declared at {location_text(seen[m.alias].span)}")
         else:
@@ -33,13 +33,13 @@ def check_names(lint: Lint) -> None:
 
 def _relation(lint: Lint, r: M.Relation) -> None:
     if r.relation not in M.RELATIONS:
-        lint.report("E010", lint.name_at(r.span, r.relation, after=r.source),
+        lint.report("E010", lint.at(r, "relation"),
                     f"unknown relation '{r.relation}'",
                     lint.suggest(r.relation, M.RELATIONS)
                     or "relations: " + ", ".join(M.RELATIONS))
-    for end, after in ((r.source, "relation"), (r.target, r.relation)):
+    for end, role in ((r.source, "source"), (r.target, "target")):
         if lint.symbols.get(end) is None:
-            lint.report("E010", lint.name_at(r.span, end, after=after),
+            lint.report("E010", lint.at(r, role),
                         f"undefined name '{end}' in relation",
                         lint.suggest(end, lint.symbols.names()))
 

@@ -15,9 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from macoplanner.compiler.lint.context import Lint, kind_of
-from macoplanner.compiler.lint.source import Where
 from macoplanner.ir_schema import model as M
-from macoplanner.ir_schema.span import Span
 
 TOP_LEVEL = ("states", "controls", "actions", "autos", "modes", "fsms", "procedures", "safety",
              "parameters", "relations", "rules")
@@ -152,7 +150,7 @@ def check_provenance(lint: Lint, manuals: Manuals) -> Coverage:
 def _citation(lint: Lint, manuals: Manuals, aliases: dict[str, M.Manual],
               p: M.Provenance) -> bool:
     """Check one citation; True when it carries a quote that is found where it says."""
-    alias_at = lint.name_at(p.span, p.manual, after="@")
+    alias_at = lint.at(p, "manual")
     if p.manual not in aliases:
         lint.report("E043", alias_at, f"unknown manual alias '{p.manual}'",
                     lint.suggest(p.manual, aliases) or (
@@ -163,7 +161,7 @@ def _citation(lint: Lint, manuals: Manuals, aliases: dict[str, M.Manual],
         return False  # reported once, at the manual declaration
     first, last = p.lines
     n = len(manual.lines)
-    lines_at = _lines_at(lint, p)
+    lines_at = lint.at(p, "lines")
     if first > last:
         lint.report("E041", lines_at, f"the line span {first}-{last} is inverted",
                     "write the first line first")
@@ -179,7 +177,7 @@ def _citation(lint: Lint, manuals: Manuals, aliases: dict[str, M.Manual],
     quote = normalize(p.quote)
     if quote in manual.cited(first, last):
         return True
-    lint.report("E042", _quote_at(lint, p), f"the quote is not in {aliases[p.manual].file} "
+    lint.report("E042", lint.at(p, "quote"), f"the quote is not in {aliases[p.manual].file} "
                 f"line{'s' if first != last else ''} "
                 f"{first if first == last else f'{first}-{last}'}", _quote_help(manual, quote,
                                                                                 p.manual))
@@ -198,23 +196,3 @@ def _quote_help(manual: ManualText, quote: str, alias: str) -> str | None:
     line, text = close
     shown = text if len(text) <= 80 else text[:77] + "..."
     return f"the closest line is {line}: \"{shown}\""
-
-
-def _lines_at(lint: Lint, p: M.Provenance) -> Where | Span | None:
-    if p.span is None:
-        return None
-    src = lint.sources.get(p.span.file)
-    found = src.find_regex(p.span, r"(?<=:)\d+(?:\s*-\s*\d+)?") if src else None
-    return found or p.span
-
-
-def _quote_at(lint: Lint, p: M.Provenance) -> Where | Span | None:
-    if p.span is None:
-        return None
-    src = lint.sources.get(p.span.file)
-    if src is None:
-        return p.span
-    start = src.offset(p.span.line, p.span.column)
-    end = src.offset(p.span.end_line, p.span.end_column)
-    i = src.text.find('"', start, end)
-    return src.where(i, end) if i >= 0 else p.span

@@ -69,7 +69,7 @@ class DeviceContext:
 
     def device_name(self) -> Where | Any:
         """The device's name in its first `device NAME {` line."""
-        return self.lint.name_at(self.device.span, self.device.name, after="device")
+        return self.lint.at(self.device, "name")
 
     def where_text(self, item: M.Item) -> str:
         s = item.span

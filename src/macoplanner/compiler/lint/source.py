@@ -1,19 +1,15 @@
 """Positions inside spec text.
 
-The IR keeps spans of items and expressions, but many names are stored as plain strings (a
-binding, an FSM's mode names, a step's target). To point a diagnostic at the name itself, we
-search for it as a whole word inside its item's span, skipping strings and comments.
+Names are located by the spans the parser records (`Item.spans`), never by searching the
+text; the text is kept for offset arithmetic, such as cutting a caret to an item's first line.
 """
 
 from __future__ import annotations
 
 import bisect
-import re
 from dataclasses import dataclass
 
 from macoplanner.ir_schema.span import Span
-
-_SKIP = r'"(?:[^"\\\n]|\\.)*"|#[^\n]*'
 
 
 @dataclass(frozen=True)
@@ -37,7 +33,11 @@ class SourceText:
     def __init__(self, file: str, text: str):
         self.file = file
         self.text = text
-        self.starts = [0] + [m.end() for m in re.finditer("\n", text)]
+        self.starts = [0]
+        i = text.find("\n")
+        while i >= 0:
+            self.starts.append(i + 1)
+            i = text.find("\n", i + 1)
 
     def offset(self, line: int, column: int) -> int:
         line = min(max(line, 1), len(self.starts))
@@ -51,41 +51,3 @@ class SourceText:
         line, col = self.position(start)
         end_line, end_col = self.position(end)
         return Where(self.file, line, col, end_line, end_col)
-
-    def find(self, span: Span, word: str, *, after: str | None = None,
-             nth: int = 1) -> Where | None:
-        """The `nth` (1-based; -1: last) whole word `word` inside `span`, after the first
-        `after` text if given, outside strings and comments; None when it is not there."""
-        start = self.offset(span.line, span.column)
-        end = self.offset(span.end_line, span.end_column)
-        if after is not None:
-            pat = re.escape(after)
-            if re.fullmatch(r"\w+", after):
-                pat = rf"(?<![A-Za-z0-9_]){pat}(?![A-Za-z0-9_])"
-            m = self._first(pat, start, end)
-            if m is None:
-                return None
-            start = m[1]
-        hit = self._first(rf"(?<![A-Za-z0-9_$]){re.escape(word)}(?![A-Za-z0-9_])", start,
-                          end, nth=nth)
-        return self.where(*hit) if hit else None
-
-    def find_regex(self, span: Span, pattern: str) -> Where | None:
-        """The first match of `pattern` inside `span`, outside strings and comments."""
-        start = self.offset(span.line, span.column)
-        end = self.offset(span.end_line, span.end_column)
-        hit = self._first(pattern, start, end)
-        return self.where(*hit) if hit else None
-
-    def _first(self, pattern: str, start: int, end: int,
-               nth: int = 1) -> tuple[int, int] | None:
-        found = None
-        seen = 0
-        for m in re.finditer(f"(?P<skip>{_SKIP})|(?:{pattern})", self.text[start:end]):
-            if m.group("skip") is not None:
-                continue
-            found = (start + m.start(), start + m.end())
-            seen += 1
-            if seen == nth:
-                return found
-        return found if nth == -1 else None

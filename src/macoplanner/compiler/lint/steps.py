@@ -46,12 +46,12 @@ def _step(lint: Lint, types: Types, p: M.Procedure, s: M.ProcStep,
     types.condition(s.guard.condition)
     b = s.guard.branch
     if b.kind == "goto" and b.step not in indices:
-        lint.report("E031", lint.name_at(s.span, str(b.step), after="goto"),
+        lint.report("E031", lint.at(s, "branch"),
                     f"{p.name} has no step {b.step}",
                     f"its steps are {', '.join(str(i) for i in sorted(indices))}")
     if b.kind == "run" and b.procedure is not None and \
             not any(q.name == b.procedure for q in lint.device.procedures):
-        lint.report("E010", lint.name_at(s.span, b.procedure, after="run"),
+        lint.report("E010", lint.at(s, "branch"),
                     f"undefined procedure '{b.procedure}'",
                     lint.suggest(b.procedure, lint.symbols.names("procedure")))
 
@@ -70,16 +70,16 @@ def check_tests(lint: Lint, types: Types) -> None:
         for call in t.steps:
             types.call(call, "E010")
         if t.run is not None and not any(p.name == t.run for p in lint.device.procedures):
-            lint.report("E010", lint.name_at(t.span, t.run, after="run"),
+            lint.report("E010", lint.at(t, "run"),
                         f"undefined procedure '{t.run}'",
                         lint.suggest(t.run, lint.symbols.names("procedure")))
         for ev in t.expected:
             if ev.rule not in ids:
-                lint.report("E010", lint.name_at(ev.span, ev.rule),
+                lint.report("E010", lint.at(ev, "rule"),
                             f"'{ev.rule}' is not a rule, safety clause, fsm, procedure or "
                             "parameter", lint.suggest(ev.rule, ids))
             if ev.step < 1 or (t.steps and t.run is None and ev.step > len(t.steps)):
-                lint.report("E031", lint.name_at(ev.span, str(ev.step), after="at"),
+                lint.report("E031", lint.at(ev, "step"),
                             f"the test {t.name} has no step {ev.step}",
                             f"it has {len(t.steps)} step{'s' if len(t.steps) != 1 else ''}, "
                             "numbered from 1")
@@ -87,11 +87,7 @@ def check_tests(lint: Lint, types: Types) -> None:
 
 def _given(lint: Lint, types: Types, t: M.SpecTest, name: str,
            value: X.Ref | X.BoolLit | X.Quantity) -> None:
-    span = value.span
-    region = t.span
-    if span is not None and t.span is not None:
-        region = t.span.model_copy(update={"end_line": span.line, "end_column": span.column})
-    where = lint.name_at(region, name, after="given", nth=-1)
+    where = lint.at(t, f"given.{name}")
     s = lint.symbols.get(name)
     settable = s is not None and (s.kind == "state" or (s.kind == "control" and s.var))
     if s is None or not settable or s.domain is None:

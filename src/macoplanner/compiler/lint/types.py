@@ -316,7 +316,7 @@ class Types:
             return
         if c.target is None:
             return
-        where = self.lint.name_at(c.span, c.target, after="(")
+        where = self.lint.at(c, "target")
         control = self.target(c.target, where, c.primitive, unknown_code)
         if control is not None and c.value is not None:
             self.control_value(control, c.value, c.primitive)
@@ -339,7 +339,7 @@ class Types:
 
     def effect(self, e: M.Effect, params: Params | None) -> None:
         """`set VAR op value [when C]`: VAR is a state (or a control's setting)."""
-        where = self.lint.name_at(e.span, e.var, after="set")
+        where = self.lint.at(e, "var")
         s = self.sym.get(e.var)
         t: VType | None = None
         settable = s is not None and (s.kind == "state" or (
