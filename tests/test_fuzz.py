@@ -80,6 +80,26 @@ def test_an_led_observation_fixes_what_it_pins_down_in_both_verifiers() -> None:
     assert c.differential(plan)[0] is None
 
 
+def test_a_dark_led_pins_what_its_negation_says(tmp_path: Path) -> None:
+    """Found by fuzz on a random device: an LED lit when `engine != CLOSED`, seen dark, pins
+    engine == CLOSED in both verifiers (the checker once left the engine unknown)."""
+    from macoplanner.grammar.loader import load_spec
+
+    spec = tmp_path / "d.maco"
+    spec.write_text("device d {\n  state engine: enum {OPEN, CLOSED} = OPEN\n"
+                    "  control LAMP: led { lit when engine != CLOSED }\n"
+                    "  rule stay_open = G(engine == OPEN -> X engine == OPEN)\n}\n")
+    d = load_spec([str(spec)]).spec.devices[0]
+    c = Checks(d, compile_device(d))
+    verdicts = {}
+    for seen in ("OFF", "ON"):
+        plan = {"device": "d", "initial_state": {"LAMP": seen}, "steps": []}
+        failure, opt, _ = c.differential(plan)
+        assert failure is None, failure.message
+        verdicts[seen] = opt.verdict
+    assert verdicts == {"OFF": "accepted", "ON": "rejected"}  # CLOSED stays; OPEN must go on
+
+
 def test_an_unknown_start_value_is_outside_the_reference_not_an_agreement() -> None:
     """LED_ON is lit when battery == ON & (engine == STARTING | engine == RUNNING): seen lit,
     it pins the battery but not the engine, which the default (STOPPED) contradicts, so the

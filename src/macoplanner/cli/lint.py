@@ -10,7 +10,7 @@ import argparse
 import importlib.util
 import sys
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from macoplanner.cli.common import ExitCode, UsageError
 from macoplanner.grammar.diagnostics import (
@@ -22,6 +22,9 @@ from macoplanner.grammar.diagnostics import (
     render_sarif,
     sort_key,
 )
+
+if TYPE_CHECKING:
+    from macoplanner.grammar.loader import LoadResult
 
 USAGE = ("usage: macoplanner lint [--format {human,json,sarif}] [--fail-level {error,warning}] "
          "[--summary] [--no-semantic] PATH...\n       macoplanner lint --explain CODE")
@@ -68,7 +71,7 @@ def _has_errors(diags: Sequence[Diagnostic]) -> bool:
     return any(d.severity == "error" for d in diags)
 
 
-def _semantic(result: Any) -> list[Diagnostic]:
+def _semantic(result: LoadResult) -> list[Diagnostic]:
     """The semantic layer, if installed (another module; see `lint/__init__.py`)."""
     if importlib.util.find_spec(SEMANTIC_MODULE) is None:
         return []

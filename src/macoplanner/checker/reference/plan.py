@@ -101,6 +101,9 @@ def pinned(m: Model, e: X.Expr | None, holds: bool) -> list[tuple[str, Value]]:
             return [(var, e.right.name)]
         if info.type == "bool" and isinstance(e.right, X.BoolLit):
             return [(var, e.right.value)]
+        if (info.type == "number" and isinstance(e.right, X.Quantity)
+                and e.right.unit in (None, info.unit)):  # no conversion: the value as written
+            return [(var, float(e.right.value))]
     return []
 
 

@@ -323,7 +323,7 @@ def _test(t: M.SpecTest, tree: Outline | None) -> Node:
     return Node(f"test {t.name}", body, rng=_span_rng(t.span))
 
 
-def item_node(item: Any, tree: Outline | None = None) -> Node:
+def item_node(item: M.Item, tree: Outline | None = None) -> Node:
     """One device item (an IR item, or a parsed `title`/`include` marker) as a layout node;
     `tree` is its parse tree, when it comes from source."""
     rng = _tree_rng(tree)

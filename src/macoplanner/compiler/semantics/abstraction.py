@@ -142,7 +142,7 @@ class _Builder:
     def settle(self) -> None:
         """Let recorded modes and LEDs fix the variables nobody gave, then check them."""
         for _what, cond, want, _path in self.observed:
-            for slot, v in forced(cond if want else C.negate(cond)):
+            for slot, v in forced(cond, want):
                 if slot not in self.explicit:
                     self.x[slot] = v
         for what, cond, want, path in self.observed:
@@ -163,16 +163,19 @@ class _Builder:
         return Abstract(self.x, self.reasons, self.explicit)
 
 
-def forced(c: C.LCond) -> list[tuple[int, Any]]:
-    """Assignments a condition pins down: the equalities of a top-level conjunction."""
-    if c[0] == "and":
-        return [a for x in c[1] for a in forced(x)]
-    if c[0] == "truth":
-        return [(c[1], True)]
-    if c[0] == "not" and c[1][0] == "truth":
-        return [(c[1][1], False)]
-    if (c[0] == "cmp" and c[1] == "==" and c[2][0] == "slot" and c[3][0] == "const"
-            and c[2][2] in (None, (1.0, 0.0))):
+def forced(c: C.LCond, holds: bool = True) -> list[tuple[int, Any]]:
+    """Assignments that `c` having truth value `holds` pins down: the equalities (and bare
+    booleans) of what is then a conjunction — `a & b` holding, `a | b` failing, `!a` either
+    way through `a`; `x != A` failing pins x == A as `x == A` holding does."""
+    tag = c[0]
+    if tag == "not":
+        return forced(c[1], not holds)
+    if (tag == "and" and holds) or (tag == "or" and not holds):
+        return [a for x in c[1] for a in forced(x, holds)]
+    if tag == "truth":
+        return [(c[1], holds)]
+    if (tag == "cmp" and c[1] in ("==", "!=") and (c[1] == "==") == holds
+            and c[2][0] == "slot" and c[3][0] == "const" and c[2][2] in (None, (1.0, 0.0))):
         return [(c[2][1], c[3][1])]
     return []
 
