@@ -19,7 +19,7 @@ from macoplanner.grammar.loader import load_spec
 from macoplanner.grammar.ltlf import parse_formula
 from macoplanner.grammar.parser import parse_condition, parse_source
 from macoplanner.ir_schema import expr as X
-from macoplanner.ir_schema import ltlf
+from macoplanner.ir_schema import ltlf, ltlf_json
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema.compare import semantic_dump
 from strategies import examples, spec_texts
@@ -35,7 +35,7 @@ def _rules(text: str) -> list[M.Rule]:
 
 def _typed(f: ltlf.Formula) -> object:
     """The tree with its typed atoms, spans excluded (`==` on formulas compares atom text)."""
-    return semantic_dump(ltlf.to_node(f))
+    return semantic_dump(ltlf_json.to_node(f))
 
 
 @given(spec_texts(comments=False))

@@ -13,7 +13,6 @@ problem can be located and a clear message where it cannot.
 
 from __future__ import annotations
 
-import difflib
 import json
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
@@ -76,6 +75,8 @@ class SpecError(UnusableInput):
 def did_you_mean(word: str, candidates: Iterable[str]) -> str | None:
     """The closest declared name, for `help: did you mean ...?`."""
     pool = list(dict.fromkeys(candidates))
+    import difflib  # only when a name is wrong: kept off the check path's start-up
+
     best = difflib.get_close_matches(word, pool, n=1, cutoff=0.6)
     if not best:
         lowered = {c.lower(): c for c in pool}

@@ -12,13 +12,16 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, fields
-from typing import Annotated, Any, ClassVar, Literal, NamedTuple
+from typing import TYPE_CHECKING, Any, ClassVar, NamedTuple
 
-from pydantic import BaseModel, ConfigDict, Field, GetCoreSchemaHandler
-from pydantic_core import core_schema
+if TYPE_CHECKING:  # the engine imports this module: pydantic stays out of `ltl` and `check`
+    from pydantic import GetCoreSchemaHandler
+    from pydantic_core import core_schema
 
-from macoplanner.ir_schema import expr as X
-from macoplanner.ir_schema import span as S
+    from macoplanner.ir_schema import expr as X
+    from macoplanner.ir_schema import span as S
+
+    AtomExpr = X.Cmp | X.Ref | X.Pattern
 
 
 class Span(NamedTuple):
@@ -55,6 +58,10 @@ class Formula:
     def __get_pydantic_core_schema__(cls, source: Any,
                                      handler: GetCoreSchemaHandler) -> core_schema.CoreSchema:
         """In the IR a formula is this tree; in JSON it is a `FormulaNode` tree."""
+        from pydantic_core import core_schema
+
+        from macoplanner.ir_schema.ltlf_json import FormulaNode, from_node, to_node
+
         node = handler.generate_schema(FormulaNode)
         from_json = core_schema.no_info_after_validator_function(from_node, node)
         return core_schema.json_or_python_schema(
@@ -119,9 +126,6 @@ class Bottom(Formula):
     prec: ClassVar[int] = 9
 
 
-AtomExpr = X.Cmp | X.Ref | X.Pattern
-
-
 @_node
 class Atom(Formula):
     """A proposition identified by its canonical text (`press(OFF_BUTTON)`, `x < 5`).
@@ -138,6 +142,8 @@ class Atom(Formula):
 
     @staticmethod
     def of(e: AtomExpr, span: Span | None = None) -> Atom:
+        from macoplanner.ir_schema import expr as X
+
         return Atom(X.to_text(e), expr=e, span=span if span is not None else Span.of(e.span))
 
 
@@ -421,6 +427,8 @@ def to_text(f: Formula) -> str:
 
 
 def from_condition(e: X.Expr, span: Span | None = None) -> Formula:
+    from macoplanner.ir_schema import expr as X
+
     """A condition as a formula over its atoms (rule templates); `span` for nodes without one."""
     here = Span.of(e.span) or span
     if isinstance(e, X.BoolLit):
@@ -459,38 +467,3 @@ def template_formula(template: str, args: Sequence[X.Expr], span: Span | None = 
 def atom_exprs(f: Formula) -> dict[str, AtomExpr | None]:
     """Canonical text → typed atom, for every atom of `f`."""
     return {g.text: g.expr for g in subformulas(f) if isinstance(g, Atom)}
-
-
-# ------------------------------------------------------------------ JSON form
-
-Op = Literal["true", "false", "atom", "!", "X", "WX", "F", "G", "Y", "O", "H", "U", "R", "W",
-             "S", "&", "|", "->", "<->"]
-_BY_SYMBOL: dict[str, type] = {c.symbol: c for c in (Top, Bottom, *UNARY_TYPES, *BINARY_TYPES)}
-
-
-class FormulaNode(BaseModel):
-    """One LTLf node in JSON: its operator, its operands, and for an atom the typed atom."""
-
-    model_config = ConfigDict(frozen=True, extra="forbid")
-    op: Op
-    args: tuple[FormulaNode, ...] = ()
-    text: str | None = Field(default=None, description="an atom's canonical text")
-    atom: Annotated[X.Cmp | X.Ref | X.Pattern, Field(discriminator="kind")] | None = None
-    span: tuple[int, int, int, int] | None = None
-
-
-def to_node(f: Formula) -> FormulaNode:
-    span = tuple(f.span) if f.span is not None else None  # type: ignore[attr-defined]
-    if isinstance(f, Atom):
-        return FormulaNode(op="atom", text=f.text, atom=f.expr, span=span)  # type: ignore[arg-type]
-    return FormulaNode(op=f.symbol, args=tuple(to_node(c) for c in f.children),  # type: ignore[arg-type]
-                       span=span)
-
-
-def from_node(n: FormulaNode) -> Formula:
-    span = Span(*n.span) if n.span is not None else None
-    if n.op == "atom":
-        if n.atom is not None:
-            return Atom.of(n.atom, span)
-        return Atom(n.text or "", span=span)
-    return _BY_SYMBOL[n.op](*(from_node(a) for a in n.args), span=span)
