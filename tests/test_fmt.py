@@ -198,14 +198,28 @@ def test_size_and_shape() -> None:
     assert "control D: button { size 4 x 4 }" in out
 
 
-def test_raw_formulas_are_printed_from_their_tree() -> None:
-    src = "device d {\n  rule r =   G( a ->  X  b )   @m:1 \"q\"\n  rule s = F(c)   # later\n}\n"
+def test_raw_formulas_keep_the_authors_parentheses() -> None:
+    """fmt lays a rule out; what the formula says, and how its author grouped it, stays."""
+    src = ("device d {\n  rule r =   G( a ->  X  b )   @m:1 \"q\"\n  rule s = F(c)   # later\n"
+           "  rule t = G((a & b) ->\n      (c | d))\n}\n")
     assert fmt(src) == (
         "device d {\n"
         '  rule r = G(a -> X b) @m:1 "q"\n'
-        "  rule s = F c  # later\n"
+        "  rule s = F(c)  # later\n"
+        "  rule t = G((a & b) -> (c | d))\n"
         "}\n"
     )
+
+
+def test_a_spec_built_in_memory_prints_its_formulas_from_the_tree() -> None:
+    from macoplanner.compiler.fmt.printer import format_spec
+    from macoplanner.grammar.loader import load_spec
+
+    spec = load_spec([str(ROOT / "tests" / "specs" / "example.maco")]).spec
+    text = format_spec(spec)
+    for r in spec.devices[0].rules:
+        if r.template == "ltl":
+            assert f"rule {r.name} = {r.formula}" in text
 
 
 def test_tests_get_an_explicit_expectation_and_canonical_clause_order() -> None:

@@ -10,6 +10,7 @@ be put back. The author's item order is kept; layout is not.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable, Sequence
 from typing import Any
 
@@ -17,6 +18,7 @@ from macoplanner.compiler.fmt.doc import Node, Range, attach, render
 from macoplanner.grammar.build import DeviceBlock
 from macoplanner.grammar.parser import Outline, ParsedFile
 from macoplanner.ir_schema import expr as X
+from macoplanner.ir_schema import ltlf
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema.span import Span
 
@@ -289,10 +291,10 @@ def _pattern_arg(e: Any) -> str:
     return X.pattern_text(e)
 
 
-def _rule(r: M.Rule) -> str:
+def _rule(r: M.Rule, source: str | None = None) -> str:
     a = r.args
     body = {
-        "ltl": lambda: f" = {r.formula}",
+        "ltl": lambda: f" = {_as_written(r.formula, source) or r.formula}",
         "invariant": lambda: f": invariant {X.to_text(a[0])}",
         "forbid": lambda: f": forbid {_pattern_arg(a[0])} when {X.to_text(a[1])}",
         "precedence": lambda: f": require {X.to_text(a[0])} before {_pattern_arg(a[1])}",
@@ -300,6 +302,25 @@ def _rule(r: M.Rule) -> str:
         "absence": lambda: f": after {X.to_text(a[0])} never {X.to_text(a[1])}",
     }[r.template]()
     return f"rule {r.name}{body}{prov_text(r.provenance)}"
+
+
+def _as_written(f: ltlf.Formula, source: str | None) -> str | None:
+    """A raw formula as its author wrote it (parentheses kept, white space folded): fmt lays
+    out a spec, it does not rewrite what a rule says. None without the source."""
+    span = getattr(f, "span", None)
+    if source is None or span is None:
+        return None
+    lines = source.split("\n")
+    if span.end_line > len(lines):
+        return None
+    if span.line == span.end_line:
+        text = lines[span.line - 1][span.column - 1:span.end_column - 1]
+    else:
+        text = "\n".join([lines[span.line - 1][span.column - 1:],
+                          *lines[span.line:span.end_line - 1],
+                          lines[span.end_line - 1][:span.end_column - 1]])
+    text = " ".join(text.split())
+    return re.sub(r"\(\s+", "(", re.sub(r"\s+([),])", r"\1", text)) or None
 
 
 def _test(t: M.SpecTest, tree: Outline | None) -> Node:
@@ -323,9 +344,9 @@ def _test(t: M.SpecTest, tree: Outline | None) -> Node:
     return Node(f"test {t.name}", body, rng=_span_rng(t.span))
 
 
-def item_node(item: M.Item, tree: Outline | None = None) -> Node:
+def item_node(item: M.Item, tree: Outline | None = None, source: str | None = None) -> Node:
     """One device item (an IR item, or a parsed `title`/`include` marker) as a layout node;
-    `tree` is its parse tree, when it comes from source."""
+    `tree` is its parse tree and `source` the file's text, when it comes from source."""
     rng = _tree_rng(tree)
     if isinstance(item, tuple):  # ("title", text) / ("include", path, span) from the parser
         return _leaf(f"{item[0]} {quote(item[1])}", rng=rng)
@@ -342,7 +363,8 @@ def item_node(item: M.Item, tree: Outline | None = None) -> Node:
     if type(item) in builders:
         return builders[type(item)]()
     texts = {
-        M.StateVar: _state, M.SafetyClause: _safety, M.Parameter: _parameter, M.Rule: _rule,
+        M.StateVar: _state, M.SafetyClause: _safety, M.Parameter: _parameter,
+        M.Rule: lambda r: _rule(r, source),
         M.Mode: lambda m: f"mode {m.name} = {X.to_text(m.predicate)}{prov_text(m.provenance)}",
         M.Relation: lambda r: (f"relation {r.source} {r.relation} {r.target}"
                                f"{prov_text(r.provenance)}"),
@@ -357,10 +379,10 @@ def _finish(lines: Sequence[str]) -> str:
     return "\n".join(lines) + "\n" if lines else ""
 
 
-def _block_node(block: DeviceBlock, tree: Outline | None) -> Node:
+def _block_node(block: DeviceBlock, tree: Outline | None, source: str) -> Node:
     item_trees: Iterable[Outline | None] = tree.children if tree is not None else ()
     trees = list(item_trees) + [None] * len(block.items)
-    body = [item_node(item, t) for item, t in zip(block.items, trees, strict=False)]
+    body = [item_node(item, t, source) for item, t in zip(block.items, trees, strict=False)]
     return Node(f"device {block.name}", body, rng=_span_rng(block.span))
 
 
@@ -371,7 +393,7 @@ def format_parsed(pf: ParsedFile) -> str:
         raise ValueError(f"{pf.file} has syntax errors; it cannot be formatted")
     device_trees: list[Outline | None] = list(pf.outline)
     device_trees += [None] * len(pf.blocks)
-    nodes = [_block_node(b, t) for b, t in zip(pf.blocks, device_trees, strict=False)]
+    nodes = [_block_node(b, t, pf.text) for b, t in zip(pf.blocks, device_trees, strict=False)]
     tail = attach(nodes, pf.comments, pf.text)
     return _finish(render(nodes, tail))
 
