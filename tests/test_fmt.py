@@ -368,3 +368,10 @@ def test_several_blocks_includes_and_comments_between_them() -> None:
         '  title "B"\n'
         "}\n"
     )
+
+
+def test_the_shipped_specs_are_formatted(capsys: pytest.CaptureFixture[str]) -> None:
+    """`make demo` runs `fmt --check specs/`: a change to fmt must keep the specs a fixpoint."""
+    from macoplanner.cli import main
+
+    assert main(["fmt", "--check", str(ROOT / "specs")]) == 0, capsys.readouterr().out
