@@ -120,7 +120,9 @@ def literal(t: VType, o: X.Operand, all_values: tuple[str, ...] | list[str], *,
         return Issue("E013", o.span, f"{t.what} is a boolean; it cannot take "
                      f"{X.operand_text(o)}", "use true or false")
     if isinstance(o, X.Quantity):
-        issue = unit_known(o.unit, o.span) or same_dimension(t, o)
+        # (the subject's own unit was checked where it is declared: no need to ask pint)
+        issue = (None if o.unit == t.unit else unit_known(o.unit, o.span)) \
+            or same_dimension(t, o)
         if issue is None and check_range and t.range is not None:
             issue = in_range(t, o, value_code)
         return issue
@@ -131,8 +133,9 @@ def literal(t: VType, o: X.Operand, all_values: tuple[str, ...] | list[str], *,
 def compatible(t: VType, s: VType, where: Span | None, *, assign: bool = False
                ) -> Issue | None:
     """Whether `s` can be compared with `t` (or, `assign`, written into `t`: every value of
-    an enum must then be one of `t`'s)."""
-    from macoplanner.ir_schema import units as U
+    an enum must then be one of `t`'s). pint is asked only about two different units, so the
+    check path's goals and verify conditions in the subject's own unit never load it."""
+    from macoplanner.ir_schema import units as U  # (cheap: pint loads on its first question)
 
     if "any" in (t.kind, s.kind):
         return None
@@ -146,7 +149,7 @@ def compatible(t: VType, s: VType, where: Span | None, *, assign: bool = False
                          f"{'a value' if one else 'values'} of {t.what}")
         if not set(t.values) & set(s.values):
             return Issue("E013", where, f"{s.what} and {t.what} have no value in common")
-    if t.kind == "number" and not U.same_dimension(t.unit, s.unit):
+    if t.kind == "number" and t.unit != s.unit and not U.same_dimension(t.unit, s.unit):
         if U.is_unit(t.unit) and U.is_unit(s.unit):
             return Issue("E014", where, f"{s.what} is in {_unit(s.unit)} but {t.what} is in "
                          f"{_unit(t.unit)}", f"the dimensions differ: {U.dimension(s.unit)} vs "
@@ -177,7 +180,8 @@ def same_dimension(t: VType, q: X.Quantity) -> Issue | None:
     from macoplanner.ir_schema import expr as X
     from macoplanner.ir_schema import units as U
 
-    if q.unit is None or U.same_dimension(t.unit, q.unit) or not U.is_unit(t.unit):
+    if q.unit is None or q.unit == t.unit or U.same_dimension(t.unit, q.unit) \
+            or not U.is_unit(t.unit):
         return None  # (a subject's unknown unit is reported where it is declared)
     return Issue("E014", q.span, f"{X.operand_text(q)} does not fit {t.what}, which is "
                  f"{describe(t) if t.unit else 'a plain number'}",
@@ -189,10 +193,13 @@ def in_range(t: VType, q: X.Quantity, code: str) -> Issue | None:
     from macoplanner.ir_schema import units as U
 
     assert t.range is not None
-    try:
-        v = U.convert(q.value, q.unit or t.unit, t.unit)
-    except U.UnitError:
-        return None
+    if q.unit is None or q.unit == t.unit:
+        v = q.value
+    else:
+        try:
+            v = U.convert(q.value, q.unit, t.unit)
+        except U.UnitError:
+            return None
     lo, hi = t.range
     if lo <= v <= hi:
         return None
