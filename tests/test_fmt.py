@@ -211,6 +211,14 @@ def test_raw_formulas_keep_the_authors_parentheses() -> None:
     )
 
 
+def test_a_comment_inside_a_formula_is_not_folded_into_it() -> None:
+    src = "device d {\n  rule t = G((a & b) ->  # why\n      (c | d))\n}\n"
+    out = fmt(src)
+    assert "# why" in out
+    assert fmt(out) == out  # still one rule that parses, and a fixpoint
+    assert "G(a & b -> c | d)" in out
+
+
 def test_a_spec_built_in_memory_prints_its_formulas_from_the_tree() -> None:
     from macoplanner.compiler.fmt.printer import format_spec
     from macoplanner.grammar.loader import load_spec

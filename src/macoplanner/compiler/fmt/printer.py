@@ -319,6 +319,8 @@ def _as_written(f: ltlf.Formula, source: str | None) -> str | None:
         text = "\n".join([lines[span.line - 1][span.column - 1:],
                           *lines[span.line:span.end_line - 1],
                           lines[span.end_line - 1][:span.end_column - 1]])
+    if "#" in text:  # a comment inside the formula: the tree's text, the comment kept apart
+        return None
     text = " ".join(text.split())
     return re.sub(r"\(\s+", "(", re.sub(r"\s+([),])", r"\1", text)) or None
 
