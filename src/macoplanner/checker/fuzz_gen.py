@@ -26,6 +26,7 @@ from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import kinds as K
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema import units as U
+from macoplanner.ir_schema.walk import nodes
 
 Plan = dict[str, Any]
 Step = dict[str, Any]
@@ -333,32 +334,18 @@ def _constants(device: M.Device, vars: dict[str, Any]) -> dict[str, set[float]]:
             return n.value, n.unit or params[o.name].unit
         return None
 
-    def visit(obj: Any) -> None:
-        if isinstance(obj, X.Cmp):
-            for a, b in ((obj.left, obj.right), (obj.right, obj.left)):
-                var, c = var_of(a), const_of(b)
-                if var is not None and c is not None:
-                    try:
-                        out.setdefault(var, set()).add(
-                            U.convert(c[0], c[1] or vars[var].unit, vars[var].unit)
-                            if c[1] and vars[var].unit else float(c[0]))
-                    except U.UnitError:
-                        continue
-        if isinstance(obj, tuple | list):
-            for v in obj:
-                visit(v)
-        elif isinstance(obj, dict):
-            for v in obj.values():
-                visit(v)
-        elif hasattr(type(obj), "model_fields"):
-            for name in type(obj).model_fields:
-                visit(getattr(obj, name))
-
-    visit(device)
-    from macoplanner.ir_schema import ltlf
-
-    for r in device.rules:  # a formula is no pydantic model: visit its typed atoms
-        visit(list(ltlf.atom_exprs(r.formula).values()))
+    for obj in nodes(device):  # every comparison, rule atoms included
+        if not isinstance(obj, X.Cmp):
+            continue
+        for a, b in ((obj.left, obj.right), (obj.right, obj.left)):
+            var, c = var_of(a), const_of(b)
+            if var is not None and c is not None:
+                try:
+                    out.setdefault(var, set()).add(
+                        U.convert(c[0], c[1] or vars[var].unit, vars[var].unit)
+                        if c[1] and vars[var].unit else float(c[0]))
+                except U.UnitError:
+                    continue
     for p in device.parameters:
         var = owner.get(p.applies_to or "", p.applies_to)
         if var in vars and vars[var].type == "number":

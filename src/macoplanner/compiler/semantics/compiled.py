@@ -527,26 +527,11 @@ class _Compiler:
 
 
 def _quantity_units(device: M.Device) -> set[str | None]:
-    """Every unit written anywhere in the device (conditions, effects, tests)."""
+    """Every unit written anywhere in the device (conditions, effects, rules, tests)."""
     from macoplanner.ir_schema import expr as X
+    from macoplanner.ir_schema.walk import nodes
 
-    out: set[str | None] = set()
-
-    def walk(obj: Any) -> None:
-        if isinstance(obj, X.Quantity):
-            out.add(obj.unit)
-        elif isinstance(obj, tuple | list):
-            for v in obj:
-                walk(v)
-        elif isinstance(obj, dict):
-            for v in obj.values():
-                walk(v)
-        elif hasattr(type(obj), "model_fields"):
-            for name in type(obj).model_fields:
-                walk(getattr(obj, name))
-
-    walk(device)
-    return out
+    return {o.unit for o in nodes(device) if isinstance(o, X.Quantity)}
 
 
 def definitions(device: M.Device) -> tuple[Symbols, bool]:
