@@ -7,21 +7,13 @@ lint points at a unit or a duplicate position without searching the text.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 from typing import Any
 
 from lark import Token, v_args
 
+from macoplanner.grammar.build_expr import At, Spans
 from macoplanner.ir_schema import model as M
 from macoplanner.ir_schema.span import Span
-
-
-@dataclass(frozen=True)
-class At:
-    """A value with the span it is written at, until its item records the span."""
-
-    value: Any
-    span: Span | None
 
 
 def unquote(s: str) -> str:
@@ -29,46 +21,8 @@ def unquote(s: str) -> str:
     return re.sub(r"\\(.)", lambda m: {"n": "\n", "t": "\t"}.get(m.group(1), m.group(1)), body)
 
 
-class Spans:
-    """Span helpers shared by the builders."""
-
-    file: str
-
-    def _span(self, meta: Any) -> Span | None:
-        if getattr(meta, "empty", True):
-            return None
-        return Span(file=self.file, line=meta.line, column=meta.column,
-                    end_line=meta.end_line, end_column=meta.end_column)
-
-    def _tspan(self, tok: Token) -> Span:
-        return Span(file=self.file, line=tok.line, column=tok.column,
-                    end_line=tok.end_line, end_column=tok.end_column)
-
-    def _kw(self, meta: Any, word: str) -> dict[str, Span]:
-        """The span of the keyword `word` that opens the clause at `meta`."""
-        return {f"kw.{word}": Span(file=self.file, line=meta.line, column=meta.column,
-                                   end_line=meta.line, end_column=meta.column + len(word))}
-
-    @staticmethod
-    def _split(children: list[Any], cls: type) -> tuple[list[Any], Any]:
-        """Separate a trailing provenance (or other marker) from a node's children."""
-        if children and isinstance(children[-1], cls):
-            return children[:-1], children[-1]
-        return children, None
-
-    def _named(self, tok: Token) -> dict[str, Span]:
-        return {"name": self._tspan(tok)}
-
-    def _listed(self, field: str, toks: list[Token]) -> dict[str, Span]:
-        return {f"{field}.{i}": self._tspan(t) for i, t in enumerate(toks)}
-
-
 class Declarations(Spans):
     """States, controls (with their geometry) and parameters."""
-
-    @v_args(meta=True)
-    def unit(self, meta, c):
-        return At(str(c[0]), self._tspan(c[0]))
 
     @v_args(meta=True)
     def interval(self, meta, c):

@@ -13,6 +13,7 @@ import functools
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from lark import Lark, Tree
 from lark.exceptions import (
@@ -23,9 +24,12 @@ from lark.exceptions import (
     UnexpectedToken,
 )
 
-from macoplanner.grammar.build import Build, DeviceBlock
+from macoplanner.grammar.build_expr import ExprBuild
 from macoplanner.grammar.diagnostics import Diagnostic, SpecError, did_you_mean
 from macoplanner.ir_schema import expr as X
+
+if TYPE_CHECKING:
+    from macoplanner.grammar.build import DeviceBlock
 
 GRAMMAR = Path(__file__).with_name("maco.lark")
 MAX_SYNTAX_ERRORS = 20
@@ -244,6 +248,8 @@ def parse_source(text: str, file: str) -> ParsedFile:
     if diags or tree is None:
         return ParsedFile(file, text, [], diags, comments)
     try:
+        from macoplanner.grammar.build import Build  # the device model: whole files only
+
         blocks = Build(file).transform(tree)
     except Exception as e:  # tree shape broken by error recovery or an IR validation error
         cause = getattr(e, "orig_exc", e)
@@ -289,7 +295,7 @@ def parse_fragment(text: str, start: str, file: str) -> object:
         tree = lark.parse(text, start=start)
     except UnexpectedInput as e:
         raise FragmentError(_problem(e, text, lark, start)) from None
-    return Build(file).transform(tree.children[0])
+    return ExprBuild(file).transform(tree.children[0])
 
 
 def parse_condition(text: str, file: str = "<condition>") -> X.Expr:
