@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from macoplanner.grammar.loader import LoadResult
 
 USAGE = ("usage: macoplanner lint [--format {human,json,sarif}] [--fail-level {error,warning}] "
-         "[--summary] [--no-semantic] PATH...\n       macoplanner lint --explain CODE")
+         "[--summary] [--audit] [--no-semantic] PATH...\n       macoplanner lint --explain CODE")
 SEMANTIC_MODULE = "macoplanner.compiler.lint.semantic"
 
 
@@ -48,20 +48,23 @@ def run_lint(args: argparse.Namespace) -> int:
         raise UsageError(f"no .maco files in {', '.join(paths)}")
     if not result.ok:  # the findings of a load are lint's answer, in lint's format
         diags = sorted(set(result.diagnostics), key=sort_key)
-        _emit(fmt, diags, result.sources(), len(result.files), None)
+        _emit(fmt, diags, result.sources(), len(result.files), {})
         return ExitCode.INPUT
 
     from macoplanner.compiler.lint.checks import static_checks
     from macoplanner.compiler.lint.inventory import inventory
 
-    report = static_checks(result)
+    audit = bool(getattr(args, "audit", False))
+    report = static_checks(result, audit=audit)
     diags = report.diagnostics
     if not getattr(args, "no_semantic", False) and not _has_errors(diags):
         diags = sorted(set(diags) | set(_semantic(result)), key=sort_key)
-    rows = None
+    extras: dict[str, Any] = {}
     if getattr(args, "summary", False):
-        rows = [inventory(d, report.coverage[d.name]) for d in result.spec.devices]
-    _emit(fmt, diags, result.sources(), len(result.files), rows)
+        extras["summary"] = [inventory(d, report.coverage[d.name]) for d in result.spec.devices]
+    if audit:
+        extras["audit"] = report.audit
+    _emit(fmt, diags, result.sources(), len(result.files), extras)
     threshold = SEVERITY_RANK[getattr(args, "fail_level", "error") or "error"]
     failing = any(SEVERITY_RANK[d.severity] >= threshold for d in diags)
     return ExitCode.NO if failing else ExitCode.OK
@@ -102,14 +105,20 @@ def summary_line(diags: Sequence[Diagnostic], files: int) -> str:
 
 
 def _emit(fmt: str, diags: list[Diagnostic], sources: dict[str, str], files: int,
-          rows: list[dict[str, Any]] | None) -> None:
+          extras: dict[str, Any]) -> None:
+    """`extras`: the `--summary` inventory rows and the `--audit` rows, when asked for."""
+    rows, audit = extras.get("summary"), extras.get("audit")
+    if fmt in ("json", "sarif"):
+        props: dict[str, Any] = {}
+        if rows is not None:
+            props["summary" if fmt == "json" else "inventory"] = rows
+        if audit is not None:  # JSON lists every statement; SARIF carries the counts
+            props["audit"] = [r.to_json(listing=fmt == "json") for r in audit]
     if fmt == "json":
         records = [d.to_json() for d in diags]
-        doc: Any = records if rows is None else {"diagnostics": records, "summary": rows}
-        sys.stdout.write(json_text(doc))
+        sys.stdout.write(json_text({"diagnostics": records, **props} if props else records))
     elif fmt == "sarif":
-        sys.stdout.write(render_sarif(diags, properties=None if rows is None
-                                      else {"inventory": rows}))
+        sys.stdout.write(render_sarif(diags, properties=props or None))
     else:
         if diags:
             print(render_human(diags, sources))
@@ -119,3 +128,8 @@ def _emit(fmt: str, diags: list[Diagnostic], sources: dict[str, str], files: int
 
             print()
             print(render_table(rows))
+        if audit is not None:
+            from macoplanner.compiler.lint.audit import render_audit
+
+            print()
+            print(render_audit(audit))

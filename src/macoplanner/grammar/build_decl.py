@@ -229,3 +229,11 @@ class Declarations(Spans):
                 kw[part[0]] = part[1]
                 spans.update(part[2])
         return M.Parameter(span=self._span(meta), provenance=prov, spans=spans, **kw)
+
+    # -- audit justifications
+    @v_args(meta=True)
+    def waive(self, meta, c):
+        """The provenance is the waived statement; lint checks its quote and the reason."""
+        prov, reason = c
+        return M.Waiver(reason=unquote(str(reason)), span=self._span(meta), provenance=prov,
+                        spans={**self._kw(meta, "waive"), "reason": self._tspan(reason)})

@@ -2,7 +2,7 @@
 
 Codes are stable: tests, CI configurations and users' suppressions refer to them.
 E0xx: spec text (syntax, names, types); E04x: provenance; E05x: layout; E06x: semantics;
-E1xx: plans, tasks and state documents.
+E07x: the manual audit; E1xx: plans, tasks and state documents.
 """
 
 from __future__ import annotations
@@ -126,6 +126,23 @@ _TABLE: list[tuple[str, str, str, str, str]] = [
      "variable to different values at once, `=` and `+=` on one variable in one step, or "
      "automatic transitions that never reach a fixpoint (a cycle). The spec is at fault, "
      "not the plan."),
+    ("W070", "uncited-manual-statement", "warning", "a safety-relevant manual statement is not cited",
+     "`lint --audit` extracts every safety-relevant statement of the device's manuals "
+     "(WARNING/CAUTION/DANGER/NOTE blocks, interlock and permitted-transition table rows, "
+     "sentences with never, do not, only, must, before, after, until, within, at least, at "
+     "most, and numeric limits and durations) and reports each one that no rule, safety "
+     "clause, FSM row, action, procedure, parameter, control or relation cites (a state "
+     "variable's citation does not count). Cite it from the item that keeps it, or record "
+     "why none is needed: `waive @alias:LINE \"quote\" because \"reason\"`."),
+    ("E071", "bad-waiver", "error", "a justification covers no, or several, statements, or says "
+     "nothing",
+     "A `waive` covers exactly one statement the manual audit extracts (one block, table row "
+     "or sentence: no blanket justifications), and its reason says specifically why no item "
+     "needs to keep it: an empty reason, fewer than four words, the quote repeated, or "
+     "generic words only (\"not applicable\", \"no rule needed\") are rejected."),
+    ("W072", "needless-waiver", "warning", "a justified statement is cited anyway",
+     "The statement a `waive` covers is cited by an item of the spec, or waived by another "
+     "waiver: one of the two is wrong or redundant."),
     ("E100", "invalid-json", "error", "the document is not valid JSON",
      "Plans, tasks and state documents are JSON objects."),
     ("E101", "schema-error", "error", "the document does not follow its schema",

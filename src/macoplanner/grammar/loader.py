@@ -22,7 +22,7 @@ _CATEGORIES: dict[type, str] = {
     M.StateVar: "states", M.Control: "controls", M.ActionRule: "actions",
     M.AutoTransition: "autos", M.Mode: "modes", M.Fsm: "fsms", M.Procedure: "procedures",
     M.SafetyClause: "safety", M.Parameter: "parameters", M.Relation: "relations",
-    M.Rule: "rules", M.SpecTest: "tests",
+    M.Rule: "rules", M.SpecTest: "tests", M.Waiver: "waivers",
 }
 
 

@@ -262,6 +262,13 @@ class SpecTest(Item):
     expected: tuple[ExpectedViolation, ...] = ()
 
 
+class Waiver(Item):
+    """`waive @m:L "quote" because "reason"`: one manual statement that no item needs to
+    cite, and why; `lint --audit` counts it as justified (docs/spec-language.md)."""
+
+    reason: str
+
+
 # ------------------------------------------------------------------ device and spec
 
 
@@ -282,6 +289,7 @@ class Device(Item):
     relations: tuple[Relation, ...] = ()
     rules: tuple[Rule, ...] = ()
     tests: tuple[SpecTest, ...] = ()
+    waivers: tuple[Waiver, ...] = ()
 
     def state(self, name: str) -> StateVar | None:
         return next((s for s in self.states if s.name == name), None)

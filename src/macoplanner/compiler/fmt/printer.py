@@ -370,6 +370,7 @@ def item_node(item: M.Item, tree: Outline | None = None, source: str | None = No
         M.Mode: lambda m: f"mode {m.name} = {X.to_text(m.predicate)}{prov_text(m.provenance)}",
         M.Relation: lambda r: (f"relation {r.source} {r.relation} {r.target}"
                                f"{prov_text(r.provenance)}"),
+        M.Waiver: lambda w: f"waive{prov_text(w.provenance)} because {quote(w.reason)}",
     }
     return _leaf(texts[type(item)](item), item.span)
 
@@ -401,7 +402,7 @@ def format_parsed(pf: ParsedFile) -> str:
 
 
 _GROUPS = ("states", "controls", "actions", "autos", "modes", "fsms", "procedures", "safety",
-           "parameters", "relations", "rules", "tests")
+           "parameters", "relations", "rules", "tests", "waivers")
 
 
 def device_node(device: M.Device) -> Node:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from macoplanner.compiler.lint.actions import check_actions
+from macoplanner.compiler.lint.audit import AuditRow, check_audit
 from macoplanner.compiler.lint.context import Lint
 from macoplanner.compiler.lint.domains import check_declarations
 from macoplanner.compiler.lint.fsm_static import check_fsms
@@ -28,14 +29,17 @@ from macoplanner.grammar.loader import LoadResult
 class StaticReport:
     diagnostics: list[Diagnostic]
     coverage: dict[str, Coverage] = field(default_factory=dict)
+    audit: list[AuditRow] = field(default_factory=list)
 
 
-def static_checks(result: LoadResult) -> StaticReport:
-    """Every static check on every device of a spec that loaded without errors."""
+def static_checks(result: LoadResult, audit: bool = False) -> StaticReport:
+    """Every static check on every device of a spec that loaded without errors; `audit`
+    also reports each manual statement the spec neither cites nor waives (W070)."""
     sources = {f: SourceText(f, pf.text) for f, pf in result.files.items()}
     manuals = Manuals()
     diags: list[Diagnostic] = []
     coverage: dict[str, Coverage] = {}
+    rows: list[AuditRow] = []
     for device in result.spec.devices:
         lint = Lint(device, sources)
         types = Types(lint)
@@ -47,6 +51,7 @@ def static_checks(result: LoadResult) -> StaticReport:
         check_tests(lint, types)
         check_rules(lint, types)
         coverage[device.name] = check_provenance(lint, manuals)
+        rows += check_audit(lint, manuals, audit)
         check_layout(lint)
         diags.extend(lint.diagnostics)
-    return StaticReport(sorted(set(diags), key=sort_key), coverage)
+    return StaticReport(sorted(set(diags), key=sort_key), coverage, rows)

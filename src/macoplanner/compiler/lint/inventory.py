@@ -30,6 +30,11 @@ def render_table(rows: list[dict[str, Any]]) -> str:
         p = r["provenance"]
         body.append([r["device"], *(str(r[key]) for key, _ in COLUMNS),
                      f"{p['verified']}/{p['items']} ({p['percent']:.1f}%)"])
+    return fixed_width(header, body)
+
+
+def fixed_width(header: list[str], body: list[list[str]]) -> str:
+    """Columns padded to their widest cell: the first left-aligned, the others right."""
     widths = [max(len(x) for x in col) for col in zip(header, *body, strict=True)]
 
     def line(cells: list[str]) -> str:

@@ -36,8 +36,9 @@ class ManualText:
     def cited(self, first: int, last: int) -> str:
         return normalize(" ".join(self.lines[first - 1:last]))
 
-    def locate(self, quote: str) -> tuple[int, int] | None:
-        """The first and last line of the quote's first occurrence anywhere in the manual."""
+    def index(self) -> tuple[str, list[int]]:
+        """The whole manual as one normalized text, and where each line starts in it (a blank
+        line starts where the next text does): quotes and audit statements are located in it."""
         if self._flat is None:
             parts, pos = [], 0
             for line in self.lines:
@@ -46,11 +47,16 @@ class ManualText:
                 parts.append(n)
                 pos += len(n) + (1 if n else 0)
             self._flat = " ".join(p for p in parts if p)
-        i = self._flat.find(quote)
+        return self._flat, self._starts
+
+    def locate(self, quote: str) -> tuple[int, int] | None:
+        """The first and last line of the quote's first occurrence anywhere in the manual."""
+        flat, starts = self.index()
+        i = flat.find(quote)
         if i < 0:
             return None
-        first = bisect.bisect_right(self._starts, i)
-        last = bisect.bisect_right(self._starts, i + max(len(quote) - 1, 0))
+        first = bisect.bisect_right(starts, i)
+        last = bisect.bisect_right(starts, i + max(len(quote) - 1, 0))
         return first, last
 
     def closest(self, quote: str) -> tuple[int, str] | None:
@@ -133,6 +139,9 @@ def check_provenance(lint: Lint, manuals: Manuals) -> Coverage:
     for item, p in provenances(lint.device):
         if _citation(lint, manuals, aliases, p) and item.provenance is p:
             verified.add(id(item))
+    for waiver in lint.device.waivers:  # a justification quotes its statement just as truly
+        if waiver.provenance is not None:
+            _citation(lint, manuals, aliases, waiver.provenance)
     cov = Coverage()
     hint = next(iter(aliases), "manual")
     for cat in TOP_LEVEL:
