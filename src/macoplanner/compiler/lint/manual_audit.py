@@ -123,16 +123,20 @@ def _table(lines: list[str], starts: list[int], i: int,
         table_kind = "interlock"
     else:
         table_kind = None
-    unit_columns = {k for k, c in enumerate(header)
-                    if c == "unit" or any(t in UNITS for t in re.findall(r"[^\s(),/]+", c))}
+    unit_of_row = next((k for k, c in enumerate(header) if c == "unit"), None)
+    in_unit = {k for k, c in enumerate(header)  # "Size (mm)": the column's numbers have a unit
+               if any(t in UNITS for t in re.findall(r"[^\s(),/]+", c))}
     out = []
     for k in range(i + 1, j):
         cells = _cells(lines[k])
         if all(set(c) <= set("-: ") for c in cells):
             continue  # the separator row
         row = normalize(lines[k])
+        has_unit = unit_of_row is not None and unit_of_row < len(cells) \
+            and cells[unit_of_row].strip("- ") != ""
         numeric = QUANTITY.search(row) or any(
-            _NUMBER.search(c) for n, c in enumerate(cells) if n in unit_columns)
+            _NUMBER.search(c) for n, c in enumerate(cells)
+            if n in in_unit or (has_unit and n != unit_of_row))
         kind = table_kind or ("rule" if KEYWORDS.search(row) else "limit" if numeric else None)
         if kind is not None:
             out.append((kind, k + 1, k + 1, starts[k], starts[k] + len(row)))
