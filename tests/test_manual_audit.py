@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 
 from macoplanner.cli import main
+from macoplanner.compiler.audit.extract import extract
 from macoplanner.compiler.fmt.printer import format_parsed
 from macoplanner.compiler.lint.checks import static_checks
-from macoplanner.compiler.lint.manual_audit import extract
 from macoplanner.compiler.lint.provenance import ManualText
 from macoplanner.grammar.codes import CODES
 from macoplanner.grammar.loader import load_spec

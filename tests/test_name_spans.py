@@ -81,6 +81,8 @@ def _expected(item: M.Item | M.Manual | M.Provenance, role: str) -> str:
     if isinstance(item, M.Provenance) and role == "quote":
         assert item.quote is not None
         return '"' + item.quote.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(item, M.Waiver) and role == "reason":
+        return '"' + item.reason.replace("\\", "\\\\").replace('"', '\\"') + '"'
     value = getattr(item, "interval" if isinstance(item, M.Parameter) and role == "range"
                     else field, None)
     if value is None and isinstance(item, M.Control):

@@ -1,6 +1,6 @@
 """The manual audit: is every safety-relevant statement of a device's manuals kept by the spec?
 
-A statement (`manual_audit.extract`) is *cited* when the provenance of some item other than a
+A statement (`compiler.audit.extract`) is *cited* when the provenance of some item other than a
 state variable covers part of it: a rule, safety clause, FSM or FSM transition, action (its
 requires and effects), auto transition, mode, procedure (precondition, result, step),
 parameter, control or relation. A state variable's citation says where a name comes from,
@@ -15,14 +15,13 @@ and give a specific reason (E071), and it must not waive what is cited anyway (W
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 from typing import Any
 
+from macoplanner.compiler.audit.extract import Statement, extract, span_of, suggested_quote
 from macoplanner.compiler.fmt.printer import quote as spec_string
 from macoplanner.compiler.lint.context import Lint, location_text
 from macoplanner.compiler.lint.inventory import fixed_width
-from macoplanner.compiler.lint.manual_audit import Statement, extract, span_of
 from macoplanner.compiler.lint.provenance import Manuals, ManualText, normalize, provenances
 from macoplanner.compiler.lint.source import Where
 from macoplanner.ir_schema import model as M
@@ -174,18 +173,6 @@ def _report_uncited(lint: Lint, m: M.Manual, row: AuditRow) -> None:
                     f"cite {cite} from the item that keeps it, or justify: waive {cite} "
                     "because \"...\"", related=(f"device {device.name} at {at}",))
 
-
-_MARKUP = re.compile(r"^(?:[|>\s]+|[-*+]\s+|\d+[.)]\s+)?(?:\*\*[A-Z]+:?\*\*:?\s*)?")
-
-
-def suggested_quote(text: str, limit: int = 60) -> str:
-    """The statement's opening words after its markup (a table's `|`, a list marker, a
-    `**WARNING:**`), up to `limit` characters: a quote that is on the statement's lines."""
-    text = text[_MARKUP.match(text).end():].rstrip(" |") or text  # type: ignore[union-attr]
-    if len(text) <= limit:
-        return text
-    cut = text.rfind(" ", 0, limit)
-    return text[:cut if cut > 0 else limit]
 
 
 def render_audit(rows: list[AuditRow]) -> str:

@@ -180,3 +180,16 @@ def span_of(manual: ManualText, lines: tuple[int, int], quote: str | None) -> tu
         if at >= 0:
             return (at, at + len(q))
     return (a, b)
+
+
+_MARKUP = re.compile(r"^(?:[|>\s]+|[-*+]\s+|\d+[.)]\s+)?(?:\*\*[A-Z]+:?\*\*:?\s*)?")
+
+
+def suggested_quote(text: str, limit: int = 60) -> str:
+    """The statement's opening words after its markup (a table's `|`, a list marker, a
+    `**WARNING:**`), up to `limit` characters: a quote that is on the statement's lines."""
+    text = text[_MARKUP.match(text).end():].rstrip(" |") or text  # type: ignore[union-attr]
+    if len(text) <= limit:
+        return text
+    cut = text.rfind(" ", 0, limit)
+    return text[:cut if cut > 0 else limit]
