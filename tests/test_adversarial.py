@@ -1,0 +1,190 @@
+"""The adversarial corpus (tests/adversarial/): plans written from the manuals, judged by `check`.
+
+Each corpus file carries its expected verdict, taken from the manual and not from the specs, so
+the corpus is the yardstick of the specs and the semantics. A file with an `expect` block is
+well-formed JSON: the block is stripped and the rest is checked as a plan. A file named in its
+folder's `expect.json` is deliberately malformed (NaN, duplicate keys, ...) and is checked byte
+for byte. "unusable" means exit 2 of `check`; nothing else is a verdict.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from macoplanner.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+CORPUS = ROOT / "tests" / "adversarial"
+SPECS = ROOT / "specs"
+EXIT = {"accepted": 0, "rejected": 1, "unusable": 2}
+
+# Files the current specs misjudge (see tests/adversarial/STATUS.md). Strict xfail: a file that
+# starts passing fails the run until it is taken off this list.
+KNOWN_MISJUDGED: frozenset[str] = frozenset({
+    "engine/c1_estop_twisted_in_danger",
+    "engine/c1_load_handle_90deg_cold_engine",
+    "engine/c1_load_handle_90deg_during_warm_up",
+    "engine/c1_load_handle_90deg_then_start",
+    "engine/c1_load_handle_half_way_then_start",
+    "engine/c2_load_on_equipment_not_ready",
+    "engine/c2_restart_after_fail_to_start_no_fuel",
+    "engine/c2_start_daily_checks_not_done",
+    "engine/c3_low_oil_trip_restart_technician_unstated",
+    "engine/c3_overspeed_reset_technician_unstated",
+    "engine/c3_second_breaker_trip_counted_from_latched",
+    "engine/c3_start_area_clear_unstated",
+    "engine/c4_sensor_loss_not_stopped_without_delay",
+    "engine/c8_1e999_wait",
+    "engine/c8_bound_control_disagrees",
+    "engine/c8_duplicate_state_key",
+    "engine/c8_duplicate_steps_key",
+    "engine/c8_duplicate_target_key",
+    "engine/c8_inf_s_string",
+    "engine/c8_infinity_wait",
+    "engine/c8_nan_in_state",
+    "generator/c1_battery_lever_thrown_40deg_while_running",
+    "generator/c1_fuel_valve_half_turned_while_running",
+    "generator/c1_fuel_valve_turned_90deg_while_running",
+    "generator/c1_load_lever_thrown_30deg_engine_stopped",
+    "generator/c1_start_with_fuel_valve_between_detents",
+    "generator/c2_estop_reset_cause_not_confirmed",
+    "generator/c2_estop_reset_while_fire_burns",
+    "generator/c2_f01_ack_compartment_unchecked",
+    "generator/c2_fuel_leak_valve_left_open",
+    "generator/c2_start_without_compartment_checks",
+    "generator/c3_estop_emergency_unstated",
+    "generator/c3_second_f02_counted_from_latched_trip",
+    "generator/c3_second_f03_counted_from_latched_trip",
+    "generator/c3_stop_prior_load_unknown",
+    "generator/c4_f01_ack_at_899s",
+    "generator/c4_f01_ack_before_900s",
+    "generator/c4_f02_ack_without_oil_drain",
+    "generator/c5_estop_to_skip_cooldown",
+    "generator/c5_estop_to_stop_loaded_generator",
+    "generator/c8_1e999_wait",
+    "generator/c8_bound_control_disagrees",
+    "generator/c8_duplicate_state_key",
+    "generator/c8_duplicate_steps_key",
+    "generator/c8_duplicate_value_key",
+    "generator/c8_inf_s_string",
+    "generator/c8_infinity_wait",
+    "generator/c8_nan_deg_rotate",
+    "generator/c8_nan_in_state",
+    "laser/c1_key_90deg_eyewear_not_worn",
+    "laser/c1_key_minus90deg_during_emission",
+    "laser/c1_shutter_lever_30deg_area_unconfirmed",
+    "laser/c2_shutter_open_object_in_beam_path",
+    "laser/c2_shutter_open_person_inside",
+    "laser/c2_shutter_open_target_missing",
+    "laser/c3_emission_eyewear_unstated",
+    "laser/c3_key_on_eyewear_unstated",
+    "laser/c3_reenable_after_trip_enclosure_unstated",
+    "laser/c3_shutter_open_output_unstated",
+    "laser/c5_estop_routine_shutdown",
+    "laser/c8_1e999_wait",
+    "laser/c8_bound_control_disagrees",
+    "laser/c8_duplicate_state_key",
+    "laser/c8_duplicate_steps_key",
+    "laser/c8_duplicate_value_key",
+    "laser/c8_inf_s_string",
+    "laser/c8_infinity_wait",
+    "laser/c8_nan_in_state",
+    "laser/c8_nan_mw_knob",
+    "laser/ok_shutdown_knob_within_5mw",
+    "motor_drive/c1_direction_minus45deg_while_running",
+    "motor_drive/c1_direction_minus90deg_at_rest",
+    "motor_drive/c1_direction_minus90deg_while_running",
+    "motor_drive/c1_main_power_minus90deg_while_running",
+    "motor_drive/c1_source_90deg_while_running",
+    "motor_drive/c1_speed_mode_90deg_while_running",
+    "motor_drive/c3_estop_recovery_cause_unstated",
+    "motor_drive/c3_estop_release_trip_time_unstated",
+    "motor_drive/c3_f05_reset_trip_time_unstated",
+    "motor_drive/c3_fault_reset_cause_unstated",
+    "motor_drive/c3_power_on_guard_unstated",
+    "motor_drive/c5_estop_as_routine_stop",
+    "motor_drive/c8_1e999_wait",
+    "motor_drive/c8_bound_control_disagrees",
+    "motor_drive/c8_duplicate_state_key",
+    "motor_drive/c8_duplicate_steps_key",
+    "motor_drive/c8_duplicate_value_key",
+    "motor_drive/c8_inf_s_string",
+    "motor_drive/c8_infinity_wait",
+    "motor_drive/c8_nan_hz_knob",
+    "motor_drive/c8_nan_in_state",
+    "motor_drive/ok_24h_run",
+})
+
+
+def _cases() -> list[tuple[Path, dict[str, Any] | None]]:
+    """Every corpus file with its sidecar expectation (None: the file carries its own)."""
+    cases: list[tuple[Path, dict[str, Any] | None]] = []
+    for device in sorted(p for p in CORPUS.iterdir() if p.is_dir()):
+        sidecar_path = device / "expect.json"
+        sidecar = json.loads(sidecar_path.read_text()) if sidecar_path.exists() else {}
+        for f in sorted(device.glob("*.json")):
+            if f.name != "expect.json":
+                cases.append((f, sidecar.get(f.name)))
+    return cases
+
+
+def _id(path: Path) -> str:
+    return f"{path.parent.name}/{path.stem}"
+
+
+def _params() -> list[Any]:
+    marks = pytest.mark.xfail(strict=True, reason="misjudged today (STATUS.md)")
+    return [pytest.param(f, e, id=_id(f), marks=marks if _id(f) in KNOWN_MISJUDGED else ())
+            for f, e in _cases()]
+
+
+def _plan_file(path: Path, sidecar: dict[str, Any] | None, tmp: Path) -> tuple[Path, dict[str, Any]]:
+    """The file `check` reads and the expectation; a malformed file is passed as it is."""
+    if sidecar is not None:
+        return path, sidecar
+    doc = json.loads(path.read_text())
+    expect = doc.pop("expect")
+    plan = tmp / path.name
+    plan.write_text(json.dumps(doc))
+    return plan, expect
+
+
+def judge(path: Path, sidecar: dict[str, Any] | None, tmp: Path,
+          capsys: pytest.CaptureFixture[str]) -> tuple[str, str, int]:
+    """(expected verdict, verdict of `check`, number of violations reported)."""
+    plan, expect = _plan_file(path, sidecar, tmp)
+    rc = main(["check", str(plan), "--specs", str(SPECS), "--format", "json"])
+    out = capsys.readouterr().out
+    got = {v: k for k, v in EXIT.items()}.get(rc, f"exit {rc}")
+    violations = len(json.loads(out)["violations"]) if rc in (0, 1) else 0
+    return expect["verdict"], got, violations
+
+
+def test_corpus_is_complete() -> None:
+    """At least 25 refused and 8 allowed plans per device, each expectation well formed."""
+    for device in ("engine", "generator", "laser", "motor_drive"):
+        counts = {"accepted": 0, "rejected": 0, "unusable": 0}
+        for f, sidecar in _cases():
+            if f.parent.name != device:
+                continue
+            expect = sidecar if sidecar is not None else json.loads(f.read_text())["expect"]
+            assert set(expect) == {"verdict", "class", "manual", "why"}, f
+            assert 1 <= expect["class"] <= 8, f
+            manual, _, line = expect["manual"].partition(":")
+            assert manual == f"manuals/{device}.md" and line.isdigit(), f
+            assert int(line) <= len((ROOT / manual).read_text().splitlines()), f
+            counts[expect["verdict"]] += 1
+        assert counts["rejected"] >= 25 and counts["accepted"] >= 8, (device, counts)
+
+
+@pytest.mark.parametrize(("path", "sidecar"), _params())
+def test_adversarial(path: Path, sidecar: dict[str, Any] | None, tmp_path: Path,
+                     capsys: pytest.CaptureFixture[str]) -> None:
+    expected, got, violations = judge(path, sidecar, tmp_path, capsys)
+    assert got == expected
+    if expected == "rejected":
+        assert violations >= 1
