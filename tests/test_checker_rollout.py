@@ -217,17 +217,19 @@ def test_empty_plan_is_judged_on_its_initial_state() -> None:
     assert r.findings[0].message == "the plan ends with engine == RUNNING, murphy_contact == OPEN"
 
 
-def test_an_angle_turned_on_a_positional_control_changes_no_setting(tmp_path: Path) -> None:
+def test_an_angle_on_a_positional_control_is_the_position_it_points_at(tmp_path: Path) -> None:
     cd = compile_text(tmp_path, """
 device toy {
   state a: enum {OFF, ON} = OFF
-  control SW: switch {OFF, ON} { bind a  rotation 0 .. 90 deg }
-  control B: button
-  action rotate(SW, 30 deg) { set a = ON }
+  state b: bool = false
+  control SW: switch {OFF, ON} { positions OFF at 0, ON at 90 deg  bind a  rotation 0 .. 90 deg }
+  action toggle(SW, ON) { set b = true }
 }
 """)
-    r = run_compiled(cd, [step("rotate", "SW", 30, unit="deg"), step("verify", condition="a == ON")])
+    r = run_compiled(cd, [step("rotate", "SW", "1.5707963267949 rad"),
+                          step("verify", condition="a == ON & b")])
     assert r.accepted, r.findings
-    r = run_compiled(cd, [step("rotate", "SW", "0.5 rad"), step("verify", condition="a == OFF")])
-    assert r.accepted, r.findings
-    assert r.rollout.steps[0].plan.text == "rotate(SW, 28.6478897565 deg)"
+    assert r.rollout.steps[0].plan.text == "rotate(SW, ON)"
+    r = run_compiled(cd, [step("rotate", "SW", 30, unit="deg")])
+    assert rules_at(r) == {("parameter", "detent:SW", 1)}
+    assert r.rollout.stopped == 1

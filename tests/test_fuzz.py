@@ -352,15 +352,18 @@ def test_optimized_checks_effect_results_that_change_nothing(tmp_path: Path) -> 
     assert run_compiled(cd, PRESS).verdict == "rejected"
 
 
-# A positional control with a `rotation` range accepts rotate with a number: an angle turned,
-# which sets no position (docs/checker.md; lint's E017: "a rotate value a position or a number
-# in the control's unit"). The optimized verifier refuses the number when the range has no unit.
+# A number rotated on a positional control is the pointer angle (docs/spec-language.md,
+# "Angles"): both verifiers take a unitless one in the angles' unit, land on the position whose
+# detent holds it, and reject an angle between detents.
 TURN = """device toy {
   manual m "toy.md"
-  control DIAL: selector {LOW, HIGH} { at 10, 10 mm  size 10 mm  rotation 0 .. 90 } @m:1
+  control DIAL: selector {LOW, HIGH} {
+    at 10, 10 mm  size 10 mm  rotation 0 .. 90  positions LOW at 0, HIGH at 90
+  } @m:1
 }
 """
-TURN_PLAN = [{"action": "rotate", "target": "DIAL", "value": 45}]
+TURN_PLAN = [{"action": "rotate", "target": "DIAL", "value": 90}]
+BETWEEN_PLAN = [{"action": "rotate", "target": "DIAL", "value": 45}]
 
 
 def test_reference_turns_a_unitless_rotation(tmp_path: Path) -> None:
@@ -371,8 +374,11 @@ def test_reference_turns_a_unitless_rotation(tmp_path: Path) -> None:
     compile_text(tmp_path, TURN)
     d = load_spec([tmp_path / "toy.maco"]).spec.device("toy")
     assert d is not None
-    res = ReferenceVerifier(d, parse_condition).run({"device": "toy", "steps": TURN_PLAN})
-    assert res.accepted and res.states[-1] == {"DIAL": "LOW"}
+    ref = ReferenceVerifier(d, parse_condition)
+    res = ref.run({"device": "toy", "steps": TURN_PLAN})
+    assert res.accepted and res.states[-1] == {"DIAL": "HIGH"}
+    res = ref.run({"device": "toy", "steps": BETWEEN_PLAN})
+    assert res.triples() == {("parameter", "detent:DIAL", 1)} and res.stopped == 1
 
 
 def test_optimized_turns_a_unitless_rotation(tmp_path: Path) -> None:
@@ -382,4 +388,6 @@ def test_optimized_turns_a_unitless_rotation(tmp_path: Path) -> None:
     cd = compile_text(tmp_path, TURN)
     res = run_compiled(cd, TURN_PLAN)
     dial = cd.symbols.controls["DIAL"].slot
-    assert res.accepted and dial is not None and res.rollout.final[dial] == "LOW"
+    assert res.accepted and dial is not None and res.rollout.final[dial] == "HIGH"
+    res = run_compiled(cd, BETWEEN_PLAN)
+    assert {(f.kind, f.rule, f.step) for f in res.findings} == {("parameter", "detent:DIAL", 1)}

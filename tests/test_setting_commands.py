@@ -29,9 +29,15 @@ def test_load_on_while_stopped_is_rejected_by_either_primitive(
     assert ("switch_on_only_if_voltage_ok", 1) in rules
 
 
-def test_a_numeric_rotation_is_not_a_setting(tmp_path: Path,
-                                             capsys: pytest.CaptureFixture[str]) -> None:
-    """`rotate(LOAD_SWITCH, 10 deg)` moves the lever inside its play; it sets no position."""
+def test_a_numeric_rotation_is_the_position_it_points_at(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """`rotate(LOAD_SWITCH, 15 deg)` throws the lever up to ON; 10 deg leaves it between the
+    detents, which counts as no position (a violation, never "the setting stays")."""
+    report = _check(tmp_path, capsys, [{"action": "rotate", "target": "LOAD_SWITCH",
+                                        "value": 15, "unit": "deg"}])
+    assert ("switch_on_only_if_voltage_ok", 1) in {(v["rule"], v["step"])
+                                                   for v in report["violations"]}
     report = _check(tmp_path, capsys, [{"action": "rotate", "target": "LOAD_SWITCH",
                                         "value": 10, "unit": "deg"}])
-    assert all(v["rule"] != "switch_on_only_if_voltage_ok" for v in report["violations"])
+    assert [(v["kind"], v["rule"]) for v in report["violations"]] == [
+        ("parameter", "detent:LOAD_SWITCH")]

@@ -130,12 +130,17 @@ class PlanSpace:
         return out
 
     def _angles(self, c: ControlInfo) -> list[float]:
-        """Angles turned on a positional control with a `rotation` range (no setting)."""
-        ir = next((x for x in self.device.controls if x.name == c.name), None)
-        if ir is None or ir.geometry.rotation is None:
+        """The angle forms of a positional control's steps: each detent's angle (the same act
+        as naming the position), the edges of each detent, midway between two detents, and
+        just past the rotation range."""
+        if not c.angles or c.angle_range is None:
             return []
-        lo, hi = ir.geometry.rotation
-        return sorted({float(lo), float(hi), (lo + hi) / 2.0})
+        at = sorted(a for _, a in c.angles)
+        pool = {a + d for a in at for d in (0.0, c.detent, -c.detent)}
+        pool.update((a + b) / 2.0 for a, b in zip(at, at[1:], strict=False))
+        lo, hi = c.angle_range
+        pool.update((lo - 1.0, hi + 1.0))
+        return sorted(pool)
 
     def rotate_values(self, c: ControlInfo) -> list[float]:
         """Numbers for a knob (in its value unit): its variable's values, its range and just

@@ -111,8 +111,10 @@ def trace_lines(result: CheckResult) -> list[str]:
         k = r.stopped
         out.append(f"  u{k}  {r.stopped_plan.text if r.stopped_plan else ''}")
         out.append(f"      L(x{k - 1}, u{k}) = {_labels(result, r.labels[k - 1])}")
-        out.append(f"      stopped: a precondition of step {k} fails, so its effects are not "
-                   "modelled")
+        why = ("its angle is at no position" if r.stopped_plan and r.stopped_plan.fault
+               else "a precondition of it fails")
+        out.append(f"      stopped: step {k} cannot be carried out ({why}), so its effects "
+                   "are not modelled")
     else:
         n = len(r.steps)
         out.append(f"      L_T(x{n}) = {_labels(result, view.label(r.final, NO_ACTION))}")

@@ -179,6 +179,25 @@ class Declarations(Spans):
     def default_pos(self, c):
         return ("default", str(c[0]), {"default": self._tspan(c[0])})
 
+    def angle_entry(self, c):
+        return (str(c[0]), float(c[1]), self._tspan(c[0]))
+
+    def angle_tolerance(self, c):
+        return ("tolerance", float(c[0]))
+
+    @v_args(meta=True)
+    def angles(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        entries = [x for x in c if isinstance(x, tuple) and len(x) == 3]
+        unit = next((x for x in c if isinstance(x, At)), None)
+        tol = next((x[1] for x in c if isinstance(x, tuple) and len(x) == 2), 0.0)
+        spans = {f"angles.{i}": e[2] for i, e in enumerate(entries)}
+        angles = M.PositionAngles(angles=tuple((e[0], e[1]) for e in entries),
+                                  unit=unit and unit.value, tolerance=tol,
+                                  span=self._span(meta), provenance=prov,
+                                  spans={**spans, **self._unit_span(unit, "unit")})
+        return ("angles", angles, self._kw(meta, "positions"))
+
     @v_args(meta=True)
     def control(self, meta, c):
         c, prov = self._split(list(c), M.Provenance)

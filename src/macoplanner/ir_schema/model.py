@@ -81,6 +81,16 @@ class Geometry(_Model):
     rotation_unit: str | None = None
 
 
+class PositionAngles(Item):
+    """The pointer angle of each named position (absolute, like the manuals' "FWD at 45 deg
+    right"), so a numeric rotate means the position it lands on. `tolerance` is the half-width
+    of a detent; an angle inside no detent counts as no position (fail-closed)."""
+
+    angles: tuple[tuple[str, float], ...]
+    unit: str | None = None
+    tolerance: float = 0.0
+
+
 class Control(Item):
     name: str
     kind: str  # a name in ir_schema.kinds.KINDS, whose row says what the control is (lint: E010)
@@ -95,6 +105,8 @@ class Control(Item):
     shows: str | None = Field(default=None, description="display: the state variable shown")
     readonly: bool = False
     default: str | None = None
+    angles: PositionAngles | None = Field(
+        default=None, description="positional control: the pointer angle of each position")
 
 
 # ------------------------------------------------------------------ action model

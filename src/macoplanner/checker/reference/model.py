@@ -133,7 +133,28 @@ class Model:
         v = self.setting(c.name)
         if v is not None and self.vars[v].type == "number":
             return self.vars[v].unit
+        if c.angles is not None and c.positions:
+            return c.angles.unit
         return c.geometry.rotation_unit if c.geometry.rotation is not None else None
+
+    def pointer(self, c: M.Control, angle: float) -> tuple[str | None, str | None]:
+        """Where a pointer turned to `angle` (in `value_unit(c)`) rests on a positional control
+        with angles: (the position whose detent holds it, None), else (None, the violated
+        rule): `rotation:C` outside the rotation range (or the detents' span), `detent:C`
+        between two detents."""
+        a = c.angles
+        assert a is not None
+        for name, at in a.angles:
+            if abs(angle - at) <= a.tolerance or close(abs(angle - at), a.tolerance):
+                return name, None
+        g = c.geometry
+        if g.rotation is not None:
+            lo, hi = (convert(b, g.rotation_unit, a.unit) for b in g.rotation)
+        else:
+            lo = min(v for _, v in a.angles) - a.tolerance
+            hi = max(v for _, v in a.angles) + a.tolerance
+        inside = (lo <= angle <= hi) or close(angle, lo) or close(angle, hi)
+        return None, f"{'detent' if inside else 'rotation'}:{c.name}"
 
     def limits(self, var: str) -> list[tuple[str, float, float]]:
         """(name reported, low, high) of every limit on the numeric variable `var`, in its
@@ -285,6 +306,14 @@ class Model:
             return True
         if isinstance(v, X.Ref):
             return a.value == v.name
+        c = self.controls.get(a.target or "")
+        if isinstance(a.value, str) and c is not None and c.angles is not None:
+            # an angle in a pattern means the position it points at, as a step's angle does
+            try:
+                want = convert(v.value, v.unit, self.value_unit(c))
+            except U.UnitError:
+                return False
+            return self.pointer(c, want)[0] == a.value
         if not isinstance(a.value, float | int) or isinstance(a.value, bool):
             return False
         try:

@@ -163,11 +163,14 @@ def _act(m: Model, s: PlanStep, parse: Parse) -> Act:
     if s.action == "press":
         return Act("press", c.name)
     positions = m.positions(c)
-    # a number rotated on a positional control with a rotation range is an angle turned
-    # (docs/checker.md): patterns may match it, the setting stays a position
-    turned = (s.action == "rotate" and bool(positions) and c.geometry.rotation is not None
-              and not (isinstance(s.value, str) and _number(s.value) is None))
-    if (s.action == "toggle" or positions) and not turned:
+    # a number rotated on a positional control is the pointer angle it is turned to
+    # (docs/spec-language.md, "Angles"): the position it lands on, else the angle, which the
+    # verifier rejects; without angles in the spec the number is refused
+    angle = (s.action == "rotate" and bool(positions)
+             and not (isinstance(s.value, str) and _number(s.value) is None))
+    if angle and (c.angles is None or not c.positions):
+        raise RefInputError(f"the spec gives no angles for {c.name}'s positions")
+    if (s.action == "toggle" or positions) and not angle:
         if s.unit is not None or not isinstance(s.value, str) or s.value not in positions:
             raise RefInputError(f"{s.value!r} is not a position of {c.name}")
         return Act(s.action, c.name, s.value)
@@ -179,6 +182,9 @@ def _act(m: Model, s: PlanStep, parse: Parse) -> Act:
         value = convert(num[0], s.unit or num[1] or c.unit or unit, unit)
     except ValueError as e:
         raise RefInputError(str(e)) from None
+    landed = m.pointer(c, value)[0] if angle else None
+    if landed is not None:
+        return Act("rotate", c.name, landed)
     return Act("rotate", c.name, value, unit)
 
 

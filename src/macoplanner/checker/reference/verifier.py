@@ -106,6 +106,7 @@ class ReferenceVerifier:
         for k, act in enumerate(acts, 1):
             rules = [a for a in self.device.actions if self.m.matches(a.pattern, act)]
             failed = self.check_preconditions(res, rules, x, act, k)
+            failed = self.check_pointer(res, act, k) or failed
             self.check_safety(res, x, act, k)
             self.check_verify(res, x, act, k)
             setting = self.setting_written(act)
@@ -124,6 +125,19 @@ class ReferenceVerifier:
             self.check_fsm(res, fsm, moves)
         self.check_rules(res, acts)
         return res
+
+    def check_pointer(self, res: RefResult, act: Act, k: int) -> bool:
+        """An angle at no position of a positional control (between detents, or past the
+        rotation range) is a violation, and what the device does then is unknown: stop."""
+        c = self.m.controls.get(act.target or "")
+        if (act.primitive != "rotate" or c is None or c.angles is None or not c.positions
+                or isinstance(act.value, str) or act.value is None):
+            return False
+        rule = self.m.pointer(c, float(act.value))[1]
+        if rule is None:
+            return False
+        res.add("parameter", rule, k)
+        return True
 
     def setting_written(self, act: Act) -> State:
         """The built-in setting of toggle/rotate ({} or {var: value}): a position sets an enum

@@ -133,6 +133,12 @@ def _size(g: M.Geometry) -> tuple[str | None, bool]:
     return f"size {num(w)} x {num(h)}{_unit(g.size_unit)}", False
 
 
+def _angles(a: M.PositionAngles) -> str:
+    entries = ", ".join(f"{name} at {num(v)}" for name, v in a.angles)
+    tol = f" tolerance {num(a.tolerance)}" if a.tolerance else ""
+    return f"positions {entries}{_unit(a.unit)}{tol}{prov_text(a.provenance)}"
+
+
 def _control_attrs(c: M.Control) -> list[tuple[str, str]]:
     """(parse-tree rule name, text) of each attribute, in the canonical order."""
     g = c.geometry
@@ -157,6 +163,8 @@ def _control_attrs(c: M.Control) -> list[tuple[str, str]]:
     if g.rotation is not None:
         lo, hi = g.rotation
         attrs.append(("rotation", f"rotation {num(lo)} .. {num(hi)}{_unit(g.rotation_unit)}"))
+    if c.angles is not None:
+        attrs.append(("angles", _angles(c.angles)))
     if c.bind is not None:
         attrs.append(("bind", f"bind {c.bind}"))
     if c.lit is not None:

@@ -119,6 +119,50 @@ def _control(lint: Lint, types: Types, c: M.Control) -> None:
                                                             if values else None))
     types.condition(c.lit)
     _geometry(lint, c)
+    if c.angles is not None:
+        _angles(lint, c, c.angles)
+
+
+def _angles(lint: Lint, c: M.Control, a: M.PositionAngles) -> None:
+    """`positions P at ANGLE, ...`: every named position once, in an angle unit, detents that
+    do not overlap, inside the rotation range; a numeric rotate resolves through them."""
+    where = lint.at(c, "kw.positions")
+    if not c.positions:
+        lint.report("E019", where, f"{c.name} has no named positions to give angles to",
+                    f"declare them: control {c.name}: {c.kind} {{A, B}}")
+        return
+    names = tuple(n for n, _ in a.angles)
+    _duplicates(lint, a, names, "angles", f"the angles of {c.name}")
+    for i, n in enumerate(names):
+        if n not in c.positions:
+            lint.report("E012", lint.at(a, f"angles.{i}"), f"'{n}' is not a position of "
+                        f"{c.name}", lint.suggest(n, c.positions)
+                        or f"the positions are {_list(c.positions)}")
+    missing = [p for p in c.positions if p not in names]
+    if missing:
+        lint.report("E019", where, f"the angles of {c.name} leave out {_list(missing)}",
+                    "give every position its pointer angle")
+    unit_ok = _unit_decl(lint, a, a.unit, "unit", "deg", f"the angles of {c.name}")
+    if a.tolerance < 0:
+        lint.report("E015", where, f"the detent tolerance of {c.name} is negative")
+    at = sorted(a.angles, key=lambda e: e[1])
+    for (n1, v1), (n2, v2) in zip(at, at[1:], strict=False):
+        if v2 - v1 <= 2 * a.tolerance:
+            lint.report("E019", where, f"the detents of {n1} and {n2} on {c.name} overlap "
+                        f"({X.fmt_number(v1)} and {X.fmt_number(v2)}, tolerance "
+                        f"{X.fmt_number(a.tolerance)})", "an angle must point at one position")
+    g = c.geometry
+    if g.rotation is None or not unit_ok or not at:
+        return
+    try:
+        lo, hi = (U.convert(b, g.rotation_unit, a.unit) if g.rotation_unit and a.unit else b
+                  for b in g.rotation)
+    except U.UnitError:
+        return  # the rotation's unit is reported by _geometry
+    for n, v in at:
+        if not lo - 1e-9 <= v <= hi + 1e-9:
+            lint.report("E019", where, f"{n} at {X.fmt_number(v)} lies outside the rotation "
+                        f"range of {c.name} ({X.fmt_number(lo)} .. {X.fmt_number(hi)})")
 
 
 def _control_shape(lint: Lint, c: M.Control) -> None:

@@ -112,6 +112,8 @@ def provenances(device: M.Device) -> Iterator[tuple[M.Item, M.Provenance]]:
             elif isinstance(item, M.Fsm):
                 for t in item.transitions:
                     yield from _own(t)
+            elif isinstance(item, M.Control) and item.angles is not None:
+                yield from _own(item.angles)
             elif isinstance(item, M.ActionRule | M.AutoTransition):
                 for sub in (*getattr(item, "requires", ()), *item.effects):
                     yield from _own(sub)

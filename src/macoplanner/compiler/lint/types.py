@@ -271,8 +271,8 @@ class Types:
                              f"{_past(prim)}", "a read-only control reports a status (e.g. a "
                              "door interlock); the operator cannot actuate it")
             return None
-        fits = (k is not None and prim in k.actions) or (
-            prim == "rotate" and control.geometry.rotation is not None)
+        fits = (k is not None and prim in k.actions) or (prim == "rotate" and (
+            control.geometry.rotation is not None or control.angles is not None))
         if not fits:
             self.lint.report("E017", where, f"{prim} does not apply to {name}, "
                              f"{T.article(control.kind)}", _fits_help(prim))
@@ -283,13 +283,19 @@ class Types:
         """A toggle/rotate value: a position of the control, or a number in its unit/range."""
         d = self.sym.domain(control.name)
         if prim == "rotate" and isinstance(v, X.Quantity) and (d is None or d.type != "number"):
-            g = control.geometry
-            if g.rotation is None:
+            g, a = control.geometry, control.angles
+            if g.rotation is None and (a is None or not a.angles):
                 self.lint.report("E013", v.span, f"{control.name} has positions, not a "
                                  "numeric setting", f"rotate it to one of "
                                  f"{T.listing(control.positions)}")
                 return
-            t = VType("number", unit=g.rotation_unit or "deg", range=g.rotation,
+            if g.rotation is not None:
+                unit, rng = g.rotation_unit, g.rotation
+            else:  # an angle then means the position it points at (docs: "Angles")
+                assert a is not None
+                unit = a.unit
+                rng = (min(x for _, x in a.angles), max(x for _, x in a.angles))
+            t = VType("number", unit=unit or "deg", range=rng,
                       what=f"the rotation of {control.name}")
             self.fits(t, v, check_range=True)
             return
@@ -333,7 +339,8 @@ class Types:
             c = self.sym.control(p.target.name)
             if d is not None and c is not None:
                 t = VType(d.type, d.values, d.unit, d.range, "$value")
-                if p.primitive == "rotate" and d.type != "number" and c.geometry.rotation:
+                if p.primitive == "rotate" and d.type != "number" and (
+                        c.geometry.rotation or c.angles):
                     t = ANY  # a rotary lever: angle or position
         return {"$value": VType(t.kind, t.values, t.unit, t.range, "$value")}
 

@@ -11,6 +11,7 @@ warm `macoplanner check` never imports lark, pint or the IR models.
 
 from __future__ import annotations
 
+import contextlib
 import marshal
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
@@ -155,7 +156,7 @@ def control_actions(c: Any) -> frozenset[str]:
     if k.passive or c.readonly:
         return frozenset()
     acts = set(k.actions)
-    if c.geometry.rotation is not None:
+    if c.geometry.rotation is not None or c.angles is not None:
         acts.add("rotate")
     return frozenset(acts)
 
@@ -186,7 +187,7 @@ class _Compiler:
         for s in self.statevars:
             units.add(s.unit)
         for c in device.controls:
-            units.add(c.unit)
+            units.update((c.unit, c.geometry.rotation_unit, c.angles and c.angles.unit))
         for p in device.parameters:
             units.add(p.unit)
             for q in (p.nominal, p.tolerance):
@@ -221,6 +222,23 @@ class _Compiler:
         self.values.append(term)
         return len(self.values) - 1
 
+    def _angles(self, c: M.Control) -> dict[str, Any]:
+        """ControlInfo's angle fields: the pointer angles in their own unit, and the range a
+        numeric rotate may reach (the rotation range in that unit, else the detents')."""
+        a = c.angles
+        if a is None or not a.angles or not c.positions:
+            return {}
+        g = c.geometry
+        values = [v for _, v in a.angles]
+        rng = (min(values) - a.tolerance, max(values) + a.tolerance)
+        if g.rotation is not None:
+            # lint reports angles and a rotation of other dimensions (E014)
+            with contextlib.suppress(ValueError):
+                rng = (self.units.convert(g.rotation[0], g.rotation_unit, a.unit),
+                       self.units.convert(g.rotation[1], g.rotation_unit, a.unit))
+        return {"angles": tuple(a.angles), "detent": a.tolerance, "angle_range": rng,
+                "rot_unit": a.unit, "angle_source": source_of(a)}
+
     # -- symbols
     def symbols(self) -> Symbols:
         from macoplanner.compiler.symbols import control_var
@@ -237,12 +255,14 @@ class _Compiler:
         for c in d.controls:
             var = control_var(c)
             slot = index.get(var) if var is not None else None
+            angles = self._angles(c)
             controls[c.name] = ControlInfo(
                 c.name, c.kind, slot, tuple(c.positions), c.unit,
                 tuple(c.range) if c.range else None, c.readonly, None, None,
                 shows=c.shows is not None, actions=control_actions(c),
-                rot_unit=c.geometry.rotation_unit if c.geometry.rotation is not None else None,
-                rotatable=c.geometry.rotation is not None)
+                rot_unit=angles.pop("rot_unit", c.geometry.rotation_unit
+                                    if c.geometry.rotation is not None else None),
+                rotatable=c.geometry.rotation is not None, **angles)
         params: dict[str, tuple[float, str | None]] = {}
         targets: dict[str, int] = {}
         for p in d.parameters:

@@ -51,6 +51,9 @@ class StepPlan:
     fsm: tuple[dict[tuple[int, int], list[Guarded]], ...]
     verify: CondFn | None
     verify_cond: C.LCond | None
+    # an angle at no position of a positional control: (rule, what is wrong), a violation
+    # that stops the rollout, since what the device does then is not modelled
+    fault: tuple[str, str] | None = None
 
 
 class RuleRuntime:
@@ -241,11 +244,14 @@ class View:
         rules = [r for r in cd.actions if (bits >> r.pattern) & 1]
         requires = tuple((self.cond[q.cond], q, r) for r in rules for q in r.requires)
         safety = tuple((self.cond[k.trigger], k) for k in cd.safety if bits & k.forbid)
-        builtin = None
+        builtin = fault = None
         if a.primitive in ("toggle", "rotate") and a.target in sym.controls:
-            slot = sym.controls[a.target].slot
+            control = sym.controls[a.target]
+            slot = control.slot
+            if isinstance(a.value, float):
+                fault = control.angle_fault(a.value)
             # the setting changes to a position, or to a number for a numeric setting; an
-            # angle turned on a positional control (its rotation geometry) is no setting
+            # angle at no position of a positional control is no setting (it is a fault)
             if slot is not None and (isinstance(a.value, str)
                                      == (sym.slots[slot].type == "enum")):
                 builtin = (slot, a.value)
@@ -264,7 +270,7 @@ class View:
                                    cd.conds[e.when] if e.when is not None else None)
                                   for r in rules for e in r.effects], frozenset(self.limits))
         return StepPlan(a, a.text(sym), (bits, a.value, a.seconds), requires, safety, builtin,
-                        written, effects, fx, fsm, verify, vcond)
+                        written, effects, fx, fsm, verify, vcond, fault)
 
 
 class LinkedDevice:

@@ -132,14 +132,19 @@ def matches(k: PatternKey, a: Action, symbols: Symbols, units: UnitTable) -> boo
         return True
     if vk == "pos":
         return a.value == vv
-    if not isinstance(a.value, float):
-        return False
     c = symbols.controls.get(a.target or "")
+    angles = isinstance(a.value, str) and c is not None and bool(c.angles)
+    if not isinstance(a.value, float) and not angles:
+        return False
     unit = c.value_unit(symbols.slots) if c is not None else None
     try:
         want = units.convert(vv[0], vv[1], unit)
     except ValueError:
         return False
+    if angles:  # an angle in a pattern means the position it points at, as a step's does
+        assert c is not None
+        return c.position_at(want) == a.value
+    assert isinstance(a.value, float)
     return abs(want - a.value) <= 1e-9 * max(1.0, abs(want))
 
 

@@ -220,11 +220,16 @@ def normalize_one(linked: LinkedDevice, prim: str, target: str | None, value: An
         return Action("press", target)
     vpath = (*path, "value")
     positions = c.positions or (sym.slots[c.slot].values if c.slot is not None else ())
-    # an angle turned on a positional control that also has a rotation range, with or without
-    # a unit (lint allows rotate there): no setting changes, patterns may still match the angle
+    # a number rotated on a positional control is the pointer angle it is turned to
+    # (docs/spec-language.md, "Angles"): the position whose detent holds it, else that angle
+    # itself, which the rollout rejects (between detents, or outside the rotation range)
     numeric = not isinstance(value, str) or _number(value) is not None
-    turned = prim == "rotate" and c.rotatable and numeric and bool(positions)
-    if (prim == "toggle" or positions) and not turned:
+    angle = prim == "rotate" and numeric and bool(positions)
+    if angle and not c.angles:
+        raise InputError([Issue("E105", f"the spec gives no angles for {target}'s positions",
+                                vpath, f"use rotate({target}, NAME) with NAME one of "
+                                f"{', '.join(positions)}")])
+    if (prim == "toggle" or positions) and not angle:
         if unit is not None:
             raise InputError([Issue("E105", f"{target} takes a position, so no unit",
                                     (*path, "unit"))])
@@ -246,7 +251,8 @@ def normalize_one(linked: LinkedDevice, prim: str, target: str | None, value: An
         v = linked.cd.units.convert(float(value), unit or c.unit or slot_unit, slot_unit)
     except ValueError as e:
         raise InputError([Issue("E105", f"rotate({target}): {e}", (*path, "unit"))]) from None
-    return Action("rotate", target, float(v))
+    landed = c.position_at(float(v)) if angle else None
+    return Action("rotate", target, landed if landed is not None else float(v))
 
 
 def _an(word: str) -> str:

@@ -13,8 +13,9 @@ One plan step u in state x:
 
 Checks that belong to one step happen here: preconditions, safety clauses (pre-action state),
 verify steps, and parameter/range limits on every value written (rotate value, effect result,
-auto effect). The rollout stops at the first step with a failing precondition: what the device
-does then is not modelled, so nothing after it can be trusted (fail-closed); the violations
+auto effect). The rollout stops at the first step with a failing precondition, or with an angle
+at no position of a positional control (between detents, outside the rotation range): what
+the device does then is not modelled, so nothing after it can be trusted (fail-closed); the violations
 found up to and including that step are reported. The trace keeps every micro-state (after the
 action's effects, after each auto transition) for the Safety-FSM replay.
 
@@ -112,6 +113,9 @@ def rollout(view: View, actions: list[Action], x0: list[Any],
             v = p.verify(s, A)
             if v is not True:
                 _verify(out, sym, k, s, p, v, view, reasons)
+        if p.fault is not None:
+            failed = True
+            _angle(out, sym, k, s, p)
         builtin = p.builtin
         if builtin is not None and builtin[0] in limits:
             _limits(out, view, k, s, builtin[0], builtin[1], p.text)
@@ -356,3 +360,10 @@ def _limits(out: Findings, view: View, k: int, s: list[Any], slot: int, value: A
             msg = f"{what} gives {info.name} = {value_text(value, info.unit)}, outside {lim.text}"
         out.add(Finding("parameter", lim.rule, k, msg, s, lim.text, lim.source,
                         (info.name,) if value is UNKNOWN else ()))
+
+
+def _angle(out: Findings, sym: Any, k: int, s: list[Any], p: StepPlan) -> None:
+    rule, what = p.fault or ("", "")
+    c = sym.controls[p.action.target]
+    out.add(Finding("parameter", rule, k, f"{p.text} turns {c.name} {what}", s,
+                    f"{c.name} at a position", c.angle_source))

@@ -39,8 +39,38 @@ class ControlInfo:
     lit_text: str | None = None
     shows: bool = False  # a display: the slot is the shown variable (read-only)
     actions: frozenset[str] = frozenset()  # primitives that apply to it (besides move_to)
-    rot_unit: str | None = None  # unit of a rotation without a setting (twisting an e-stop)
+    rot_unit: str | None = None  # unit of an angle rotated on it (not its setting's)
     rotatable: bool = False  # declares a `rotation` range: a number rotated on it is an angle
+    # a positional control's pointer angle of each position (in rot_unit), the half-width of
+    # a detent, and the angles it can be turned to (its rotation range, else its detents')
+    angles: tuple[tuple[str, float], ...] = ()
+    detent: float = 0.0
+    angle_range: tuple[float, float] | None = None
+    angle_source: Source | None = None
+
+    def position_at(self, angle: float) -> str | None:
+        """The position whose detent holds `angle`; None between detents (no position)."""
+        for name, a in self.angles:
+            if abs(angle - a) <= self.detent + 1e-9 * max(1.0, abs(a)):
+                return name
+        return None
+
+    def angle_fault(self, angle: float) -> tuple[str, str] | None:
+        """Why turning this positional control's pointer to `angle` is a violation: (rule,
+        what is wrong), or None when the angle lands in a detent."""
+        from macoplanner.compiler.semantics.values import fmt_number
+
+        if not self.angles or self.position_at(angle) is not None:
+            return None
+        unit = f" {self.rot_unit}" if self.rot_unit else ""
+        lo, hi = self.angle_range or (0.0, 0.0)
+        eps = 1e-9 * max(1.0, abs(lo), abs(hi))
+        if not lo - eps <= angle <= hi + eps:
+            return (f"rotation:{self.name}", f"outside its rotation range "
+                    f"({fmt_number(lo)} .. {fmt_number(hi)}{unit})")
+        detents = ", ".join(f"{n} at {fmt_number(a)}" for n, a in self.angles)
+        return (f"detent:{self.name}", f"between its detents ({detents}{unit}): it counts as "
+                "no position")
 
     def value_unit(self, slots: tuple[SlotInfo, ...]) -> str | None:
         """The unit a rotate value is normalized to: a numeric setting's, else the
