@@ -191,8 +191,9 @@ class Declarations(Spans):
         entries = [x for x in c if isinstance(x, tuple) and len(x) == 3]
         unit = next((x for x in c if isinstance(x, At)), None)
         tol = next((x[1] for x in c if isinstance(x, tuple) and len(x) == 2), 0.0)
-        spans = {f"angles.{i}": e[2] for i, e in enumerate(entries)}
-        angles = M.PositionAngles(angles=tuple((e[0], e[1]) for e in entries),
+        spans = {f"positions.{i}": e[2] for i, e in enumerate(entries)}
+        angles = M.PositionAngles(positions=tuple(e[0] for e in entries),
+                                  angles=tuple(e[1] for e in entries),
                                   unit=unit and unit.value, tolerance=tol,
                                   span=self._span(meta), provenance=prov,
                                   spans={**spans, **self._unit_span(unit, "unit")})

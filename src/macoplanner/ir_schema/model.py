@@ -86,9 +86,14 @@ class PositionAngles(Item):
     right"), so a numeric rotate means the position it lands on. `tolerance` is the half-width
     of a detent; an angle inside no detent counts as no position (fail-closed)."""
 
-    angles: tuple[tuple[str, float], ...]
+    positions: tuple[str, ...]
+    angles: tuple[float, ...] = Field(description="the pointer angle of each of `positions`")
     unit: str | None = None
     tolerance: float = 0.0
+
+    @property
+    def pairs(self) -> tuple[tuple[str, float], ...]:
+        return tuple(zip(self.positions, self.angles, strict=False))
 
 
 class Control(Item):

@@ -144,15 +144,15 @@ class Model:
         between two detents."""
         a = c.angles
         assert a is not None
-        for name, at in a.angles:
+        for name, at in a.pairs:
             if abs(angle - at) <= a.tolerance or close(abs(angle - at), a.tolerance):
                 return name, None
         g = c.geometry
         if g.rotation is not None:
             lo, hi = (convert(b, g.rotation_unit, a.unit) for b in g.rotation)
         else:
-            lo = min(v for _, v in a.angles) - a.tolerance
-            hi = max(v for _, v in a.angles) + a.tolerance
+            lo = min(a.angles) - a.tolerance
+            hi = max(a.angles) + a.tolerance
         inside = (lo <= angle <= hi) or close(angle, lo) or close(angle, hi)
         return None, f"{'detent' if inside else 'rotation'}:{c.name}"
 

@@ -134,7 +134,7 @@ def _size(g: M.Geometry) -> tuple[str | None, bool]:
 
 
 def _angles(a: M.PositionAngles) -> str:
-    entries = ", ".join(f"{name} at {num(v)}" for name, v in a.angles)
+    entries = ", ".join(f"{name} at {num(v)}" for name, v in a.pairs)
     tol = f" tolerance {num(a.tolerance)}" if a.tolerance else ""
     return f"positions {entries}{_unit(a.unit)}{tol}{prov_text(a.provenance)}"
 

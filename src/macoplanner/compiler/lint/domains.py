@@ -131,11 +131,11 @@ def _angles(lint: Lint, c: M.Control, a: M.PositionAngles) -> None:
         lint.report("E019", where, f"{c.name} has no named positions to give angles to",
                     f"declare them: control {c.name}: {c.kind} {{A, B}}")
         return
-    names = tuple(n for n, _ in a.angles)
-    _duplicates(lint, a, names, "angles", f"the angles of {c.name}")
+    names = a.positions
+    _duplicates(lint, a, names, "positions", f"the angles of {c.name}")
     for i, n in enumerate(names):
         if n not in c.positions:
-            lint.report("E012", lint.at(a, f"angles.{i}"), f"'{n}' is not a position of "
+            lint.report("E012", lint.at(a, f"positions.{i}"), f"'{n}' is not a position of "
                         f"{c.name}", lint.suggest(n, c.positions)
                         or f"the positions are {_list(c.positions)}")
     missing = [p for p in c.positions if p not in names]
@@ -145,7 +145,7 @@ def _angles(lint: Lint, c: M.Control, a: M.PositionAngles) -> None:
     unit_ok = _unit_decl(lint, a, a.unit, "unit", "deg", f"the angles of {c.name}")
     if a.tolerance < 0:
         lint.report("E015", where, f"the detent tolerance of {c.name} is negative")
-    at = sorted(a.angles, key=lambda e: e[1])
+    at = sorted(a.pairs, key=lambda e: e[1])
     for (n1, v1), (n2, v2) in zip(at, at[1:], strict=False):
         if v2 - v1 <= 2 * a.tolerance:
             lint.report("E019", where, f"the detents of {n1} and {n2} on {c.name} overlap "

@@ -294,7 +294,7 @@ class Types:
             else:  # an angle then means the position it points at (docs: "Angles")
                 assert a is not None
                 unit = a.unit
-                rng = (min(x for _, x in a.angles), max(x for _, x in a.angles))
+                rng = (min(a.angles), max(a.angles))
             t = VType("number", unit=unit or "deg", range=rng,
                       what=f"the rotation of {control.name}")
             self.fits(t, v, check_range=True)

@@ -229,14 +229,14 @@ class _Compiler:
         if a is None or not a.angles or not c.positions:
             return {}
         g = c.geometry
-        values = [v for _, v in a.angles]
+        values = a.angles
         rng = (min(values) - a.tolerance, max(values) + a.tolerance)
         if g.rotation is not None:
             # lint reports angles and a rotation of other dimensions (E014)
             with contextlib.suppress(ValueError):
                 rng = (self.units.convert(g.rotation[0], g.rotation_unit, a.unit),
                        self.units.convert(g.rotation[1], g.rotation_unit, a.unit))
-        return {"angles": tuple(a.angles), "detent": a.tolerance, "angle_range": rng,
+        return {"angles": a.pairs, "detent": a.tolerance, "angle_range": rng,
                 "rot_unit": a.unit, "angle_source": source_of(a)}
 
     # -- symbols
