@@ -95,7 +95,8 @@ _LOWER = ("engine", "load", "temp", "speed", "power", "fault", "ready", "door", 
 _UPPER = ("BTN", "SWITCH", "KNOB", "LED", "ESTOP", "SELECT", "KEY_SW", "DISPLAY", "SENSOR")
 _VALUES = ("OPEN", "CLOSED", "LOW", "HIGH", "FWD", "REV", "STOPPED", "RUNNING", "IDLE", "PANEL")
 _MODES = ("IDLE_MODE", "RUNNING_MODE", "FAULT_MODE", "STANDBY", "ARMED")
-_TEMPLATES = ("ltl", "invariant", "forbid", "precedence", "response", "absence")
+_TEMPLATES = ("ltl", "invariant", "forbid", "precedence", "precedence_first", "response",
+              "response_within", "next", "absence")
 _SHAPES = ("round", "rect", "mushroom", "key", "lever")
 _BARE = ("press", "toggle", "rotate", "wait", "move_to")
 
@@ -596,12 +597,14 @@ def _rule(draw: Draw, names: _Names, v: Vocab) -> M.Rule:
             args = (_state_condition(draw, v),)
         elif template == "forbid":
             args = (_pattern(draw, v), _state_condition(draw, v))
-        elif template == "precedence":
+        elif template in ("precedence", "precedence_first"):
             args = (_state_condition(draw, v), _pattern(draw, v))
         else:
             args = (_trace_condition(draw, v), _state_condition(draw, v, depth=0))
         formula = ltlf.template_formula(template, args)
-    return M.Rule(name=name, template=template, formula=formula, args=args,
+    within = (X.Quantity(value=float(drawn_int(draw, 0, 600)), unit="s")
+              if template == "response_within" else None)
+    return M.Rule(name=name, template=template, formula=formula, args=args, within=within,
                   provenance=_provenance(draw, v))
 
 

@@ -164,7 +164,7 @@ def fix_hint(v: Any, device: M.Device, n_steps: int) -> str:
     a = [X.to_text(x) for x in rule.args]
     if rule.template == "forbid":
         return f"remove step {k}, or insert a step before it that makes {a[1]} false"
-    if rule.template == "precedence":
+    if rule.template in ("precedence", "precedence_first"):
         return f"insert a prerequisite step before step {k} that makes {a[0]} true"
     if rule.template == "invariant":
         return (f"the state before step {k} breaks the invariant {a[0]}: reorder or insert "
@@ -173,6 +173,11 @@ def fix_hint(v: Any, device: M.Device, n_steps: int) -> str:
         return f"remove step {k}: once {a[0]} has held, {a[1]} must never happen"
     if rule.template == "response":
         return f"add steps after step {k} that make {a[1]} true"
+    if rule.template == "response_within":
+        return (f"make {a[1]} true sooner: shorten or split the waits up to step {k}, or "
+                "insert the steps that make it true before them")
+    if rule.template == "next":
+        return f"make the step right after the one where {a[0]} holds one that makes {a[1]} true"
     need = _required_condition(rule.formula)
     if need is not None:
         return (f"insert a prerequisite step before step {k} that makes {need} true, or remove "

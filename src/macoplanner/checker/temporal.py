@@ -10,12 +10,16 @@ is not made (the plan never ends there).
 With unknown values an atom may be unknown at a position: the rule is then followed under
 every completion of its unknown atoms (a set of DFA states), and it is violated as soon as
 some completion is, with a message naming the unknown values (fail-closed).
+
+A `within` rule is also late at the first wait that carries its oldest unanswered trigger
+past the bound (`semantics.deadlines`); it is then reported there, not as open at the end.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+from macoplanner.compiler.semantics import deadlines
 from macoplanner.compiler.semantics.conditions import NO_ACTION
 from macoplanner.compiler.semantics.findings import (
     Finding,
@@ -48,10 +52,43 @@ def check_rules(view: View, r: Rollout, out: Findings) -> None:
         _run(view, r, letters, out)
 
 
+def _late(view: View, r: Rollout, letters: list[Any], out: Findings) -> set[int]:
+    """Report every `within` rule made late by the plan's waits; their indices."""
+    cd = view.linked.cd
+    found: set[int] = set()
+    waits = [st.plan.action.seconds or 0.0 if st.plan.action.primitive == "wait" else 0.0
+             for st in r.steps]
+    for k, rule in enumerate(cd.rules):
+        if rule.deadline is None:
+            continue
+        index = {cd.atoms[g].text: g for g in rule.atoms}
+        reads = [_atom_reader(index, letter, view.three_valued) for letter in letters]
+        hit = deadlines.late(*rule.deadline, reads, waits)
+        if hit is None:
+            continue
+        i, certain = hit
+        unknown = () if certain else tuple(sorted(
+            set().union(*(_unknown_atoms(view, r, k, j, letters[j][1]) for j in range(i + 1)))))
+        _report(view, r, k, i, out, "late", unknown or ())
+        found.add(k)
+    return found
+
+
+def _atom_reader(index: dict[str, int], letter: Any, three: bool) -> deadlines.AtomValue:
+    bits, ubits = letter if three else (letter, 0)
+
+    def read(text: str) -> bool | None:
+        g = index[text]
+        return None if (ubits >> g) & 1 else bool((bits >> g) & 1)
+
+    return read
+
+
 def _run(view: View, r: Rollout, letters: list[int], out: Findings) -> None:
     prod = view.linked.product
     step = prod.step
     dead_masks = prod.dead
+    late = _late(view, r, letters, out)
     pid = 0
     dead = 0
     for i, letter in enumerate(letters):
@@ -65,13 +102,16 @@ def _run(view: View, r: Rollout, letters: list[int], out: Findings) -> None:
     if r.stopped is None:
         acc = prod.accept[pid]
         for k in range(len(prod.rules)):
-            if not (acc >> k) & 1 and not (dead >> k) & 1:
+            if not (acc >> k) & 1 and not (dead >> k) & 1 and k not in late:
                 _report(view, r, k, len(letters) - 1, out, "open")
 
 
 def _run3(view: View, r: Rollout, letters: list[tuple[int, int]], out: Findings) -> None:
     prod = view.linked.product
+    late = _late(view, r, letters, out)
     for k, rt in enumerate(prod.rules):
+        if k in late:  # the untimed part G(a -> F b) is never dead: late is the earliest
+            continue
         states = {rt.rule.initial}
         unknown: set[str] = set()
         reported = False
@@ -153,6 +193,10 @@ def _report(view: View, r: Rollout, k: int, i: int, out: Findings, how: str,
                + (f" (at {plan.text})" if plan is not None else " (at the end of the plan)"))
     elif how == "open":
         msg = "the plan ends before the rule is satisfied" + (f" ({values})" if values else "")
+    elif how == "late":
+        trig, resp, bound = rule.deadline or (None, None, 0.0)
+        msg = (f"{plan.text} lets more than {bound:g} s pass after {trig} without {resp}"
+               if plan is not None else "the response is late")
     elif terminal:
         msg = f"the plan ends with {values}" if values else "the plan ends in a violating state"
     else:

@@ -58,6 +58,8 @@ class Build(Declarations, Transformer_NonRecursive):
         return X.Quantity(value=float(c[0]), unit=c[1].value if len(c) > 1 else None,
                           span=self._span(meta))
 
+    duration = quantity
+
     @v_args(meta=True)
     def comparison(self, meta, c):
         left, op, right = (self._operand(c[0]), str(c[1]), self._operand(c[2]))
@@ -333,18 +335,19 @@ class Build(Declarations, Transformer_NonRecursive):
                                  zip(("source", "relation", "target"), c, strict=False)})
 
     # -- rules: each template's formula is built here, as a tree, next to its arguments
-    def _rule(self, meta, c, template, args, formula):
+    def _rule(self, meta, c, template, args, formula, within=None):
         c, prov = self._split(list(c), M.Provenance)
         return M.Rule(name=str(c[0]), template=template, formula=formula, args=tuple(args),
-                      span=self._span(meta), provenance=prov, spans=self._named(c[0]))
+                      within=within, span=self._span(meta), provenance=prov,
+                      spans=self._named(c[0]))
 
     @v_args(meta=True)
     def rule_ltl(self, meta, c):
         return self._rule(meta, c, "ltl", (), c[1])
 
-    def _template(self, meta, c, template, args):
+    def _template(self, meta, c, template, args, within=None):
         formula = L.template_formula(template, args, self._lspan(meta))
-        return self._rule(meta, c, template, args, formula)
+        return self._rule(meta, c, template, args, formula, within)
 
     @v_args(meta=True)
     def rule_invariant(self, meta, c):
@@ -359,8 +362,20 @@ class Build(Declarations, Transformer_NonRecursive):
         return self._template(meta, c, "precedence", (c[1], c[2]))
 
     @v_args(meta=True)
+    def rule_precedence_first(self, meta, c):
+        return self._template(meta, c, "precedence_first", (c[1], c[2]))
+
+    @v_args(meta=True)
     def rule_response(self, meta, c):
         return self._template(meta, c, "response", (c[1], c[2]))
+
+    @v_args(meta=True)
+    def rule_response_within(self, meta, c):
+        return self._template(meta, c, "response_within", (c[1], c[3]), within=c[2])
+
+    @v_args(meta=True)
+    def rule_next(self, meta, c):
+        return self._template(meta, c, "next", (c[1], c[2]))
 
     @v_args(meta=True)
     def rule_absence(self, meta, c):

@@ -447,17 +447,31 @@ def from_condition(e: X.Expr, span: Span | None = None) -> Formula:
 
 
 def template_formula(template: str, args: Sequence[X.Expr], span: Span | None = None) -> Formula:
-    """The formula a rule template means, over its arguments (docs/spec-language.md); the
-    nodes the template adds get `span`, the rule's."""
+    """The formula a rule template means, over its arguments (docs/spec-language.md, "Rule
+    templates"); the nodes the template adds get `span`, the rule's. A `within` rule's formula
+    is its untimed part: the time bound is `Rule.within`, checked on the waits of the plan."""
     f = [from_condition(a, span) for a in args]
     if template == "invariant":  # G e
         return Always(f[0], span=span)
     if template == "forbid":  # G(e -> !p), args (p, e)
         return Always(Implies(f[1], Not(f[0], span=span), span=span), span=span)
-    if template == "precedence":  # !p W e, args (e, p)
+    if template == "precedence":  # G(p -> c | Y(!p S (c & !p))), args (c, p): every p needs
+        # a c at it or strictly after the p before it (the c that held at one p is its own)
+        fresh = And(f[0], Not(f[1], span=span), span=span)
+        since = Since(Not(f[1], span=span), fresh, span=span)
+        return Always(Implies(f[1], Or(f[0], Yesterday(since, span=span), span=span),
+                              span=span), span=span)
+    if template == "precedence_first":  # !p W c, args (c, p): a c before the first p only
         return WeakUntil(Not(f[1], span=span), f[0], span=span)
-    if template == "response":  # G(a -> F b)
+    if template in ("response", "response_within"):  # G(a -> F b)
         return Always(Implies(f[0], Eventually(f[1], span=span), span=span), span=span)
+    if template == "next":  # b is the next step: G(a -> X b) after an action, else G(a -> b)
+        from macoplanner.ir_schema import expr as X
+
+        acts = any(isinstance(g, Atom) and isinstance(g.expr, X.Pattern)
+                   for g in subformulas(f[0]))
+        then = Next(f[1], span=span) if acts else f[1]
+        return Always(Implies(f[0], then, span=span), span=span)
     if template == "absence":  # G(a -> G !b)
         return Always(Implies(f[0], Always(Not(f[1], span=span), span=span), span=span),
                       span=span)

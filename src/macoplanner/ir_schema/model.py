@@ -232,7 +232,8 @@ class Relation(Item):
     target: str
 
 
-RuleTemplate = Literal["ltl", "invariant", "forbid", "precedence", "response", "absence"]
+RuleTemplate = Literal["ltl", "invariant", "forbid", "precedence", "precedence_first", "response",
+                       "response_within", "next", "absence"]
 
 
 class Rule(Item):
@@ -243,6 +244,9 @@ class Rule(Item):
     template: RuleTemplate
     formula: Formula
     args: tuple[Expr, ...] = ()
+    within: Quantity | None = Field(
+        default=None, description="response_within: the most waiting time from a trigger to its "
+        "response; `formula` is the untimed G(a -> F b)")
 
 
 # ------------------------------------------------------------------ tests inside specs

@@ -28,6 +28,7 @@ from typing import Any
 from macoplanner.checker.reference.ltl import LtlRule
 from macoplanner.checker.reference.model import Act, Model, RefError, State, Value, convert
 from macoplanner.checker.reference.plan import read_plan
+from macoplanner.checker.reference.timed import late
 from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import ltlf
 from macoplanner.ir_schema import model as M
@@ -87,11 +88,11 @@ class ReferenceVerifier:
         self.device = device
         self.m = Model(device)
         self.parse_condition = parse_condition
-        self.rules: list[tuple[str, LtlRule, list[tuple[str, X.Expr]]]] = []
+        self.rules: list[tuple[M.Rule, LtlRule, list[tuple[str, X.Expr]]]] = []
         for rule in device.rules:
             ltl = LtlRule(rule.formula)
             atoms = [(a.text, _typed(a)) for a in ltl.atoms]
-            self.rules.append((rule.name, ltl, atoms))
+            self.rules.append((rule, ltl, atoms))
 
     def run(self, plan: Plan | dict[str, Any]) -> RefResult:
         x, acts = read_plan(self.m, plan, self.parse_condition)
@@ -272,13 +273,19 @@ class ReferenceVerifier:
         # at x_{k-1}, so its trace ends with the step k whose precondition failed
         positions: list[tuple[State, Act | None]] = list(zip(res.states, [*acts, None],
                                                              strict=False))
-        for name, ltl, atoms in self.rules:
+        # seconds waited after each position, for the steps taken (a stopped one is not)
+        waits = [a.seconds or 0.0 if a.primitive == "wait" else 0.0
+                 for a in acts[:len(res.states) - 1]]
+        for rule, ltl, atoms in self.rules:
             trace = [frozenset(t for t, e in atoms if self.m.holds(e, x, a))
                      for x, a in positions]
             found = ltl.violation(trace, complete)
+            k = late(rule, trace, waits)
+            if k is not None and (found is None or k <= found[0]):
+                found = (k, True)  # too late, whatever follows
             if found is not None:
-                res.ltl[name] = found
-                res.add("ltl", name, found[0] + 1 if found[0] < n else n)
+                res.ltl[rule.name] = found
+                res.add("ltl", rule.name, found[0] + 1 if found[0] < n else n)
 
 
 def _typed(atom: ltlf.Atom) -> X.Expr:

@@ -298,7 +298,12 @@ def _rule(r: M.Rule, source: str | None = None) -> str:
         "invariant": lambda: f": invariant {X.to_text(a[0])}",
         "forbid": lambda: f": forbid {_pattern_arg(a[0])} when {X.to_text(a[1])}",
         "precedence": lambda: f": require {X.to_text(a[0])} before {_pattern_arg(a[1])}",
+        "precedence_first": lambda: (f": require {X.to_text(a[0])} before first "
+                                     f"{_pattern_arg(a[1])}"),
         "response": lambda: f": after {X.to_text(a[0])} eventually {X.to_text(a[1])}",
+        "response_within": lambda: (f": after {X.to_text(a[0])} within "
+                                    f"{X.operand_text(r.within) if r.within else ''} {X.to_text(a[1])}"),
+        "next": lambda: f": after {X.to_text(a[0])} next {X.to_text(a[1])}",
         "absence": lambda: f": after {X.to_text(a[0])} never {X.to_text(a[1])}",
     }[r.template]()
     return f"rule {r.name}{body}{prov_text(r.provenance)}"

@@ -101,9 +101,9 @@ def trigger(r: M.Rule, f: ast.Formula) -> tuple[str, ast.Formula] | None:
     if r.template == "forbid":  # the `when` together with the forbidden action
         p, e = r.args
         return f"{X.to_text(e)} & {X.to_text(p)}", ast.And(of(e)[1], of(p)[1])
-    if r.template == "precedence":
+    if r.template in ("precedence", "precedence_first"):
         return of(r.args[1])
-    if r.template in ("response", "absence"):
+    if r.template in ("response", "response_within", "next", "absence"):
         return of(r.args[0])
     if r.template == "invariant":
         return of(r.args[0].left) if isinstance(r.args[0], X.Implies) else None
@@ -153,7 +153,7 @@ def _redundant(ctx: DeviceContext, live: list[M.Rule]) -> None:
     pool = list(live)
     for r in reversed(live):
         others = [o for o in pool if o is not r]
-        if not others:
+        if not others or r.within is not None:  # its automaton lacks the time bound
             continue
         try:
             implied = implied_counterexample([ctx.dfas[o.name] for o in others],

@@ -48,6 +48,8 @@ class RuleC:
     deps: frozenset[int] = frozenset()
     source: Source | None = None
     tree: L.Formula | None = None  # only where `table` is None: the DFA is built at check time
+    #: `within` rules: (trigger, response, bound in s), read by `deadlines.late`
+    deadline: tuple[L.Formula, L.Formula, float] | None = None
 
 
 class Lowering(Protocol):
@@ -92,12 +94,36 @@ def lower_rules(comp: Lowering, rules: Sequence[M.Rule], low: C.Lowerer,
             continue
         rule = RuleC(r.name, r.template, L.to_text(r.formula), tuple(idxs),
                      deps=frozenset().union(*(atoms[i].deps for i in idxs)), source=source(r))
+        if r.within is not None:
+            rule.deadline = _deadline(comp, low, r)
+            if rule.deadline is None:
+                continue
         if len(local) <= MAX_TABULATED_ATOMS:
             tabulate(rule, dfa, local)
         else:
             rule.tree = r.formula
         out.append(rule)
     return atoms, out
+
+
+def _deadline(comp: Lowering, low: C.Lowerer,
+              r: M.Rule) -> tuple[L.Formula, L.Formula, float] | None:
+    """A `within` rule's trigger, response and bound in seconds; None after a diagnostic."""
+    from macoplanner.ir_schema import ltlf as L
+
+    q = r.within
+    assert q is not None
+    try:
+        seconds = low.units.convert(q.value, q.unit, "s")
+    except Exception:  # pint's errors: not a unit of time
+        comp.error("E004", f"rule {r.name}: 'within {q.value:g} {q.unit}' is not a duration",
+                   q.span or r.span, "write the bound in s, min or h")
+        return None
+    if seconds < 0:
+        comp.error("E004", f"rule {r.name}: a time bound cannot be negative", q.span or r.span)
+        return None
+    trigger, response = (L.from_condition(a) for a in r.args)
+    return trigger, response, seconds
 
 
 def _atom(comp: Lowering, low: C.Lowerer, r: M.Rule, text: str,
