@@ -80,6 +80,12 @@ def test_zero_seconds_means_before_any_time_passes(tmp_path: Path) -> None:
     assert _found(tmp_path, [_press("A"), _wait(1), _press("B")], "0 s") == {("r", 2)}
 
 
+def test_a_bound_on_a_response_the_automaton_simplifies_away(tmp_path: Path) -> None:
+    """G(a -> F a) needs no atom; the clock still reads a (found by the random devices)."""
+    cd = compile_text(tmp_path, TOY.replace("after a within BOUND b", "after a within 0 s a"))
+    assert run_compiled(cd, [_press("A"), _wait(5)]).findings == []
+
+
 def test_the_bound_is_read_in_its_unit(tmp_path: Path) -> None:
     steps = [_press("A"), _wait(90), _press("B")]
     assert _found(tmp_path, steps, "2 min") == set()

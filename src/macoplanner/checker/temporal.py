@@ -61,9 +61,9 @@ def _late(view: View, r: Rollout, letters: list[Any], out: Findings) -> set[int]
     for k, rule in enumerate(cd.rules):
         if rule.deadline is None:
             continue
-        index = {cd.atoms[g].text: g for g in rule.atoms}
+        trigger, response, bound, index = rule.deadline
         reads = [_atom_reader(index, letter, view.three_valued) for letter in letters]
-        hit = deadlines.late(*rule.deadline, reads, waits)
+        hit = deadlines.late(trigger, response, bound, reads, waits)
         if hit is None:
             continue
         i, certain = hit
@@ -137,7 +137,9 @@ def _unknown_atoms(view: View, r: Rollout, k: int, i: int, ubits: int) -> list[s
     cd = view.linked.cd
     state = _state_at(r, i)
     names: list[str] = []
-    for g in cd.rules[k].atoms:
+    rule = cd.rules[k]
+    clock = rule.deadline[3].values() if rule.deadline is not None else ()
+    for g in sorted({*rule.atoms, *clock}):
         if (ubits >> g) & 1:
             names.extend(unknown_names(cd.symbols, state, cd.atoms[g].deps))
     return names
@@ -194,7 +196,7 @@ def _report(view: View, r: Rollout, k: int, i: int, out: Findings, how: str,
     elif how == "open":
         msg = "the plan ends before the rule is satisfied" + (f" ({values})" if values else "")
     elif how == "late":
-        trig, resp, bound = rule.deadline or (None, None, 0.0)
+        trig, resp, bound, _ = rule.deadline or (None, None, 0.0, None)
         msg = (f"{plan.text} lets more than {bound:g} s pass after {trig} without {resp}"
                if plan is not None else "the response is late")
     elif terminal:

@@ -91,7 +91,12 @@ class ReferenceVerifier:
         self.rules: list[tuple[M.Rule, LtlRule, list[tuple[str, X.Expr]]]] = []
         for rule in device.rules:
             ltl = LtlRule(rule.formula)
-            atoms = [(a.text, _typed(a)) for a in ltl.atoms]
+            # every atom as written: a time bound reads those the formula may not need
+            written = {g.text: g for g in ltlf.subformulas(rule.formula)
+                       if isinstance(g, ltlf.Atom)}
+            for a in ltl.atoms:
+                written.setdefault(a.text, a)
+            atoms = [(t, _typed(a)) for t, a in written.items()]
             self.rules.append((rule, ltl, atoms))
 
     def run(self, plan: Plan | dict[str, Any]) -> RefResult:

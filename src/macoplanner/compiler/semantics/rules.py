@@ -48,8 +48,9 @@ class RuleC:
     deps: frozenset[int] = frozenset()
     source: Source | None = None
     tree: L.Formula | None = None  # only where `table` is None: the DFA is built at check time
-    #: `within` rules: (trigger, response, bound in s), read by `deadlines.late`
-    deadline: tuple[L.Formula, L.Formula, float] | None = None
+    #: `within` rules: (trigger, response, bound in s, atom text → global atom index), read
+    #: by `deadlines.late`
+    deadline: tuple[L.Formula, L.Formula, float, dict[str, int]] | None = None
 
 
 class Lowering(Protocol):
@@ -79,25 +80,29 @@ def lower_rules(comp: Lowering, rules: Sequence[M.Rule], low: C.Lowerer,
             continue
         typed = L.atom_exprs(r.formula)
         local = sorted(dfa.atoms)
-        idxs = []
-        ok = True
-        for text in local:
+
+        def intern(text: str, r: M.Rule = r, typed: dict[str, Any] = typed) -> int | None:
             if text not in atom_index:
                 atom = _atom(comp, low, r, text, typed.get(text))
                 if atom is None:
-                    ok = False
-                    continue
+                    return None
                 atom_index[text] = len(atoms)
                 atoms.append(atom)
-            idxs.append(atom_index[text])
-        if not ok:
+            return atom_index[text]
+
+        idxs = [intern(text) for text in local]
+        deadline = _deadline(comp, low, r) if r.within is not None else None
+        # the clock reads every atom of a and b, also those the automaton simplified away
+        clock = {t: intern(t) for t in typed} if deadline is not None else {}
+        if None in idxs or None in clock.values() or (r.within is not None and not deadline):
             continue
-        rule = RuleC(r.name, r.template, L.to_text(r.formula), tuple(idxs),
-                     deps=frozenset().union(*(atoms[i].deps for i in idxs)), source=source(r))
-        if r.within is not None:
-            rule.deadline = _deadline(comp, low, r)
-            if rule.deadline is None:
-                continue
+        local_idx = tuple(i for i in idxs if i is not None)
+        read = {t: i for t, i in clock.items() if i is not None}
+        rule = RuleC(r.name, r.template, L.to_text(r.formula), local_idx,
+                     deps=frozenset().union(*(atoms[i].deps for i in (*local_idx, *read.values()))),
+                     source=source(r))
+        if deadline is not None:
+            rule.deadline = (*deadline, read)
         if len(local) <= MAX_TABULATED_ATOMS:
             tabulate(rule, dfa, local)
         else:
