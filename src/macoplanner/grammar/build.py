@@ -251,18 +251,21 @@ class Build(Declarations, ExprBuild):
                                  zip(("source", "relation", "target"), c, strict=False)})
 
     # -- rules: each template's formula is built here, as a tree, next to its arguments
-    def _rule(self, meta, c, template, args, formula):
+    duration = ExprBuild.quantity  # `within N s`: a quantity whose unit is required
+
+    def _rule(self, meta, c, template, args, formula, within=None):
         c, prov = self._split(list(c), M.Provenance)
         return M.Rule(name=str(c[0]), template=template, formula=formula, args=tuple(args),
-                      span=self._span(meta), provenance=prov, spans=self._named(c[0]))
+                      within=within, span=self._span(meta), provenance=prov,
+                      spans=self._named(c[0]))
 
     @v_args(meta=True)
     def rule_ltl(self, meta, c):
         return self._rule(meta, c, "ltl", (), c[1])
 
-    def _template(self, meta, c, template, args):
+    def _template(self, meta, c, template, args, within=None):
         formula = L.template_formula(template, args, self._lspan(meta))
-        return self._rule(meta, c, template, args, formula)
+        return self._rule(meta, c, template, args, formula, within)
 
     @v_args(meta=True)
     def rule_invariant(self, meta, c):
@@ -277,8 +280,20 @@ class Build(Declarations, ExprBuild):
         return self._template(meta, c, "precedence", (c[1], c[2]))
 
     @v_args(meta=True)
+    def rule_precedence_first(self, meta, c):
+        return self._template(meta, c, "precedence_first", (c[1], c[2]))
+
+    @v_args(meta=True)
     def rule_response(self, meta, c):
         return self._template(meta, c, "response", (c[1], c[2]))
+
+    @v_args(meta=True)
+    def rule_response_within(self, meta, c):
+        return self._template(meta, c, "response_within", (c[1], c[3]), within=c[2])
+
+    @v_args(meta=True)
+    def rule_next(self, meta, c):
+        return self._template(meta, c, "next", (c[1], c[2]))
 
     @v_args(meta=True)
     def rule_absence(self, meta, c):
