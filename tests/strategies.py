@@ -826,14 +826,15 @@ def tasks(draw: Draw) -> P.Task:
     return P.Task(device=draw(_ident), initial_state=draw(_state_maps), goal=goal)
 
 
-device_states = st.builds(P.DeviceState, state=_state_maps)
+device_states = st.builds(P.DeviceState, state=_state_maps | st.dictionaries(
+    _ident, st.none() | _scalars, max_size=3))
 _confidence = st.floats(0, 1)
 device_memories = st.builds(
-    P.DeviceMemory,
+    P.DeviceMemory, format=st.just("device-memory"),
     device=st.none() | _ident, mode=st.none() | _ident, control_states=_state_maps,
     parameters=_state_maps, last_action=st.none() | _texts,
     verification_status=st.none() | st.dictionaries(_ident, st.booleans(), max_size=3)
-    | _texts,
+    | st.sampled_from(("verified", "failed")),
     confidence=_confidence | st.dictionaries(_ident, _confidence, max_size=3),
     timestamp=st.none() | st.floats(0, 2e9) | st.dictionaries(_ident, st.floats(0, 2e9),
                                                               max_size=3),

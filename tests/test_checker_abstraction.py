@@ -39,18 +39,21 @@ def test_null_is_unknown() -> None:
 
 
 def test_device_memory_slots_modes_and_parameters() -> None:
-    mem = {"mode": "RUNNING_WITH_LOAD", "control_states": {"BATTERY_SWITCH": "ON"},
+    mem = {"format": "device-memory",
+           "mode": "RUNNING_WITH_LOAD", "control_states": {"BATTERY_SWITCH": "ON"},
            "timestamp": 100.0, "now": 101.0, "confidence": 0.9}
     x = _x0("generator", {}, mem)
     assert (x["engine"], x["load"], x["battery"]) == ("RUNNING", "ON", "ON")
-    x = _x0("motor_drive", {}, {"parameters": {"speed_setpoint": "25 Hz"},
+    x = _x0("motor_drive", {}, {"format": "device-memory",
+                                "parameters": {"speed_setpoint": "25 Hz"},
                                 "control_states": {"DIRECTION": "FWD"}})
     assert x["speed_hz"] == 25.0 and x["direction"] == "FWD"
 
 
 def test_stale_and_low_confidence_slots_become_unknown() -> None:
     cd = compiled("generator")
-    mem = {"control_states": {"LOAD_SWITCH": "ON", "engine": "RUNNING", "battery": "ON"},
+    mem = {"format": "device-memory",
+           "control_states": {"LOAD_SWITCH": "ON", "engine": "RUNNING", "battery": "ON"},
            "timestamp": {"LOAD_SWITCH": 90.0, "engine": 99.0, "battery": 99.5},
            "confidence": {"battery": CONFIDENCE_FLOOR - 0.01}, "now": 100.0}
     a = abstract(cd, {}, mem)
@@ -61,16 +64,18 @@ def test_stale_and_low_confidence_slots_become_unknown() -> None:
     assert a.reasons["load"] == "stale: the reading is 10.0 s old"
     assert a.reasons["battery"] == "confidence 0.49 is below 0.5"
     # exactly at the limit is still fresh; a global timestamp and `now` given by the caller
-    fresh = abstract(cd, {}, {"control_states": {"load": "ON"}, "timestamp": 0.0},
+    fresh = abstract(cd, {}, {"format": "device-memory",
+                              "control_states": {"load": "ON"}, "timestamp": 0.0},
                      now=STALE_AFTER_S)
     assert fresh.values[cd.symbols.slot_index["load"]] == "ON"
-    stale = abstract(cd, {}, {"control_states": {"load": "ON"}, "timestamp": 0.0},
+    stale = abstract(cd, {}, {"format": "device-memory",
+                              "control_states": {"load": "ON"}, "timestamp": 0.0},
                      now=STALE_AFTER_S + 0.1)
     assert stale.values[cd.symbols.slot_index["load"]] is UNKNOWN
 
 
 def test_failed_verification_makes_a_slot_unknown() -> None:
-    x = _x0("generator", {}, {"control_states": {"load": "OFF"},
+    x = _x0("generator", {}, {"format": "device-memory", "control_states": {"load": "OFF"},
                               "verification_status": {"load": False}})
     assert x["load"] is UNKNOWN
 
@@ -85,10 +90,11 @@ def test_led_observation_fixes_or_contradicts_the_state() -> None:
 
 def test_recorded_mode_that_contradicts_given_values_is_an_error() -> None:
     with pytest.raises(InputError) as e:
-        _x0("generator", {}, {"mode": "STOPPED", "control_states": {"engine": "RUNNING"}})
+        _x0("generator", {}, {"format": "device-memory",
+                              "mode": "STOPPED", "control_states": {"engine": "RUNNING"}})
     assert _codes(e) == ["E105"]
     with pytest.raises(InputError) as e:
-        _x0("generator", {}, {"mode": "STOPED"})
+        _x0("generator", {}, {"format": "device-memory", "mode": "STOPED"})
     assert _codes(e) == ["E104"]
     assert e.value.issues[0].help == "did you mean 'STOPPED'?"
 
@@ -100,8 +106,8 @@ def test_recorded_mode_that_contradicts_given_values_is_an_error() -> None:
     ({"unloaded_run_s": "5 mm"}, "E105"),
     ({"unloaded_run_s": 1e9}, "E105"),
     ({"unloaded_run_s": {"x": 1}}, "E105"),
-    ({"control_states": {}, "colour": 1}, "E101"),
-    ({"device": "laser", "control_states": {}}, "E102"),
+    ({"format": "device-memory", "control_states": {}, "colour": 1}, "E101"),
+    ({"format": "device-memory", "device": "laser", "control_states": {}}, "E102"),
 ])
 def test_bad_state_documents(doc: dict, code: str) -> None:
     with pytest.raises(InputError) as e:
@@ -122,7 +128,7 @@ def test_unknown_precondition_fails_closed() -> None:
 
 
 def test_unknown_value_in_a_rule_fails_closed_with_the_reason() -> None:
-    mem = {"control_states": {"engine": "RUNNING", "LOAD_SWITCH": "OFF"},
+    mem = {"format": "device-memory", "control_states": {"engine": "RUNNING", "LOAD_SWITCH": "OFF"},
            "timestamp": {"LOAD_SWITCH": 0.0, "engine": 9.0}, "now": 10.0}
     r = run("generator", [step("press", "OFF_BUTTON")], {}, mem)
     f = next(f for f in r.findings if f.rule == "switch_off_load_first_then_press_off")

@@ -112,7 +112,8 @@ def test_state_document_overrides_the_plan(tmp_path: Path,
     state = _write(tmp_path, {"load": "OFF"}, "state.json")
     rc, _, _ = check(capsys, _write(tmp_path, BAD), "--state", state)
     assert rc == 0
-    memory = _write(tmp_path, {"control_states": {"load": "OFF", "engine": "RUNNING"},
+    memory = _write(tmp_path, {"format": "device-memory",
+                               "control_states": {"load": "OFF", "engine": "RUNNING"},
                                "timestamp": {"load": 0.0}, "now": 100.0}, "memory.json")
     rc, out, _ = check(capsys, _write(tmp_path, BAD), "--state", memory)
     assert rc == 1 and "load (stale: the reading is 100.0 s old) is unknown" in out
@@ -197,7 +198,8 @@ def test_device_option_must_agree(tmp_path: Path, capsys: pytest.CaptureFixture[
 
 @pytest.mark.parametrize(("doc", "code"), [
     ("{", "E100"), ("", "E100"), ({"engin": "RUNNING"}, "E104"),
-    ({"control_states": {"load": "MAYBE"}}, "E105"), ({"control_states": 3}, "E101"),
+    ({"format": "device-memory", "control_states": {"load": "MAYBE"}}, "E105"),
+    ({"format": "device-memory", "control_states": 3}, "E101"),
 ])
 def test_bad_state_files_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str], doc: Any,
                                 code: str) -> None:

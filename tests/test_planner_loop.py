@@ -133,7 +133,8 @@ def test_a_legal_plan_that_misses_the_goal_is_not_verified(session):
 
 
 def test_unknown_state_values_fail_closed(session):
-    stale = {"control_states": {"power": "ON", "direction": "FWD"}, "timestamp": 0.0,
+    stale = {"format": "device-memory",
+             "control_states": {"power": "ON", "direction": "FWD"}, "timestamp": 0.0,
              "now": 10.0}  # every reading is 10 s old: unknown
     s = open_session(["specs"], "motor_drive", stale)
     out = run(s, Script(plan(GOOD[2:])), max_repairs=0)

@@ -45,6 +45,7 @@ def test_holds_is_the_checkers_evaluation_over_abs():
     assert holds(parse_condition("speed_hz >= 20 Hz")) is True  # units
     assert holds(parse_condition("no_such_thing == ON")) is None  # cannot be evaluated: omitted
     stale = open_session(["specs"], "motor_drive", {
+        "format": "device-memory",
         "control_states": {"power": "ON"}, "timestamp": 0.0, "now": 60.0})
     assert stale.holds()(parse_condition("power == ON")) is None  # unknown after Abs()
 

@@ -131,7 +131,7 @@ INVALID: list[tuple[str, dict[str, Any]]] = [
     ("plan", {"device": "g", "initial_state": {"load": None}, "steps": []}),
     ("task", {"device": "g", "goal": ["engine"]}),
     ("device_state", {"state": []}),
-    ("device_memory", {"control_states": {"A": {"x": 1}}}),
+    ("device_memory", {"format": "device-memory", "control_states": {"A": {"x": 1}}}),
     ("check_report", {"verdict": "maybe", "device": "g"}),
     ("check_report", {"verdict": "rejected", "device": "g", "violations": [
         {"kind": "oops", "rule": "r", "step": 1, "message": "m"}]}),

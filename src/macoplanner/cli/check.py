@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 
-from macoplanner.cli.common import WITH_SARIF, ExitCode, add_format
+from macoplanner.cli.common import WITH_SARIF, ExitCode, add_format, add_now
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -23,6 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--state", metavar="STATE.json",
                    help="state document or device memory; overrides the plan's initial_state")
     add_format(p, WITH_SARIF)
+    add_now(p)
     p.add_argument("--trace", action="store_true",
                    help="print the rollout: state per step and trace labels (to stderr unless "
                    "the format is human)")
@@ -92,7 +93,8 @@ def _initial(cd: object, plan: object, args: argparse.Namespace, plan_text: str)
     if args.state:
         state_text, doc = plans.read_json(args.state)
     try:
-        return abstract(cd, plan.initial_state, doc)  # type: ignore[arg-type, attr-defined]
+        return abstract(cd, plan.initial_state, doc,  # type: ignore[arg-type, attr-defined]
+                        now=args.now)
     except InputError as e:
         mine = [i for i in e.issues if i.path[:1] == ("initial_state",)]
         if mine:

@@ -33,6 +33,27 @@ class UsageError(UnusableInput):
     """A mistake on the command line that no file position describes (`error: ...`)."""
 
 
+def add_now(p: argparse.ArgumentParser) -> None:
+    """`--now SECONDS`: the reference time of a device memory that gives no `now` of its own
+    (staleness never falls back to the machine's clock)."""
+    p.add_argument("--now", type=finite_number, metavar="SECONDS",
+                   help="the time readings of a device memory are judged against, on the clock "
+                   "of its timestamps (when the memory gives no 'now')")
+
+
+def finite_number(text: str) -> float:
+    """An option's number; `nan` and `inf`, which `float` reads, are usage errors."""
+    import math
+
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return v
+
+
 def add_format(p: argparse.ArgumentParser, choices: Sequence[str] = HUMAN_JSON, *,
                default: str | None = None, what: str = "output") -> None:
     """The verb's `--format` option (the first choice is the default unless named)."""

@@ -17,7 +17,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from macoplanner.cli.common import ExitCode, UsageError, add_format
+from macoplanner.cli.common import ExitCode, UsageError, add_format, add_now
 
 # The registry's names (planner_bridge.registry.REGISTRY), listed here so that `plan --help`
 # imports nothing; tests/test_planner_registry.py keeps the two equal.
@@ -34,6 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the device (default: from the goal, the state document or the specs)")
     p.add_argument("--state", required=True, metavar="STATE.json",
                    help="state document or device memory (m_t)")
+    add_now(p)
     p.add_argument("--goal", metavar="TASK.json|COND",
                    help="the goal: a task.json or a condition (default: the postcondition of "
                    "the procedure matching the instruction)")
@@ -135,7 +136,7 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         session = open_session(args.specs, args.device or goal_device, document, base_state,
-                               use_cache=not args.no_cache)
+                               use_cache=not args.no_cache, now=args.now)
     except UnknownDevice as e:
         if e.name:
             raise

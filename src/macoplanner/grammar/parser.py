@@ -295,11 +295,37 @@ def parse_fragment(text: str, start: str, file: str) -> object:
 def parse_condition(text: str, file: str = "<condition>") -> X.Expr:
     """Parse a condition in the spec's expression syntax (plan `verify` steps, task goals).
 
-    Raises SpecError with E001 diagnostics whose columns point into `text`.
+    Raises SpecError with E001 diagnostics whose columns point into `text`; a condition
+    nested deeper than `MAX_CONDITION_DEPTH` (500 `!` in a row, say) is one too, since what
+    reads it later recurses.
     """
+    too_deep = SpecError([Diagnostic(file, 1, 1, 1, 2, "error", "E001", "the condition is "
+                                     f"nested deeper than {MAX_CONDITION_DEPTH} levels")])
     try:
         e = parse_fragment(text, "condition", file)
     except FragmentError as err:
         raise SpecError([err.problem.diagnostic(file)]) from None
+    except RecursionError:
+        raise too_deep from None
     assert not isinstance(e, list)
+    if _depth(e) > MAX_CONDITION_DEPTH:
+        raise too_deep
     return e  # type: ignore[return-value]
+
+
+MAX_CONDITION_DEPTH = 64
+
+
+def _depth(e: object) -> int:
+    """How deeply an expression's nodes nest, counted without recursion."""
+    deepest = 0
+    stack = [(e, 1)]
+    while stack:
+        node, d = stack.pop()
+        deepest = max(deepest, d)
+        for name in getattr(type(node), "model_fields", ()):
+            v = getattr(node, name)
+            for child in v if isinstance(v, tuple | list) else (v,):
+                if hasattr(type(child), "model_fields"):
+                    stack.append((child, d + 1))
+    return deepest

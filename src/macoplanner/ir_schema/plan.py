@@ -7,16 +7,19 @@ the IR by the checker, which knows the device.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 Scalar = str | float | bool
+Confidence = Annotated[float, Field(ge=0.0, le=1.0)]
 
 
 class _Doc(BaseModel):
-    # strict: "5" is not a number and true is not 1 second; the JSON Schemas say the same.
-    model_config = ConfigDict(frozen=True, extra="forbid", strict=True)
+    # strict: "5" is not a number and true is not 1 second; NaN and infinities are not numbers
+    # of any reading or plan (a NaN compares false with everything, so it would pass a check
+    # that should fail); the JSON Schemas say the same.
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=True, allow_inf_nan=False)
 
 
 class PlanStep(_Doc):
@@ -69,25 +72,30 @@ class Task(_Doc):
 
 
 class DeviceState(_Doc):
-    """A flat state document: state variable (or control) -> value."""
+    """A flat state document: state variable (or control) -> value; null = unknown."""
 
-    state: dict[str, Scalar]
+    state: dict[str, Scalar | None]
 
 
 class DeviceMemory(_Doc):
-    """The paper's device-memory slots. Per-slot confidence/timestamp may be maps keyed by
-    the control or parameter name; values older than 5 s, or below the confidence floor,
-    are stale and become unknown in Abs()."""
+    """The paper's device-memory slots, marked by `format` so that it is never guessed from
+    other key names. Per-slot confidence/timestamp may be maps keyed by the control or
+    parameter name; values older than 5 s, or below the confidence floor, are stale and become
+    unknown in Abs()."""
 
+    format: Literal["device-memory"] = Field(
+        description="required marker: this document is device memory, not a flat state")
     device: str | None = None
     mode: str | None = None
-    control_states: dict[str, Scalar] = {}
-    parameters: dict[str, Scalar] = {}
+    control_states: dict[str, Scalar | None] = {}
+    parameters: dict[str, Scalar | None] = {}
     last_action: str | None = None
-    verification_status: dict[str, bool] | str | None = None
-    confidence: float | dict[str, float] = 1.0
+    verification_status: dict[str, bool] | Literal["verified", "failed"] | None = Field(
+        default=None, description="per reading (false = failed), or for every reading")
+    confidence: Confidence | dict[str, Confidence] = 1.0
     timestamp: float | dict[str, float] | None = None
-    now: float | None = Field(default=None, description="reference time for staleness")
+    now: float | None = Field(default=None, description="reference time for staleness; "
+                              "required with timestamp unless the verb is given --now")
 
 
 class _Report(BaseModel):

@@ -51,11 +51,12 @@ def state_keys(doc: Any) -> set[str]:
     """The names a state document mentions (flat, `{"state": ...}` or device memory)."""
     if not isinstance(doc, Mapping):
         return set()
-    if set(doc) == {"state"} and isinstance(doc["state"], Mapping):
-        return set(doc["state"])
-    from macoplanner.compiler.semantics.abstraction import MEMORY_KEYS
+    from macoplanner.compiler.semantics.abstraction import document_kind
 
-    if set(doc) & MEMORY_KEYS:
+    kind = document_kind(doc)
+    if kind == "wrapped":
+        return set(doc["state"])
+    if kind == "memory":
         keys: set[str] = set()
         for section in ("control_states", "parameters"):
             if isinstance(doc.get(section), Mapping):
@@ -116,11 +117,13 @@ class Session:
 
     def given_state(self) -> dict[str, Any]:
         """The variables the document (or task) fixed, with known values: the plan's
-        `initial_state`, and the m_t of the retrieval queries."""
+        `initial_state`, and the m_t of the retrieval queries. Those an observation pinned
+        (the engine RUNNING of a mode) are kept: the plan must start where it was checked."""
         from macoplanner.compiler.semantics.values import UNKNOWN
 
         slots = self.linked.cd.symbols.slots
-        return {slots[i].name: self.x0.values[i] for i in sorted(self.x0.explicit)
+        return {slots[i].name: self.x0.values[i]
+                for i in sorted(self.x0.explicit | self.x0.fixed)
                 if self.x0.values[i] is not UNKNOWN}
 
     def state_text(self) -> str:
@@ -139,7 +142,7 @@ class Session:
 
 def open_session(specs: Sequence[str], device: str | None, document: Any,
                  base_state: Mapping[str, Any] | None = None, *,
-                 use_cache: bool = True) -> Session:
+                 use_cache: bool = True, now: float | None = None) -> Session:
     """Load the specs, pick the device, abstract the state. Raises the checker's
     `SpecError` / `InputError` for unusable input, `UnknownDevice` for a wrong name."""
     from macoplanner.checker.verify import Verifier
@@ -158,5 +161,5 @@ def open_session(specs: Sequence[str], device: str | None, document: Any,
         raise UnknownDevice(name, names, specs)
     compiled = load_devices(list(specs), only=name, use_cache=use_cache)[name]
     verifier = Verifier(compiled)
-    x0 = abstract(compiled, dict(base_state or {}), document)
+    x0 = abstract(compiled, dict(base_state or {}), document, now=now)
     return Session(ir, verifier, x0, document, dict(base_state or {}))

@@ -3,7 +3,8 @@
 The standard `json` module reports positions only for syntax errors. This small scanner runs
 over a text that `json.loads` already accepted and records, for every path (`("steps", 2,
 "value")`), the position of the object key (for members) or of the value (for array
-elements). It is used on error paths and for SARIF regions only.
+elements). It is used on error paths and for SARIF regions only, and to find where a key
+is repeated (`json.loads` keeps the last one silently).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ class _Scanner:
         self.t = text
         self.i = 0
         self.pos: dict[Path, int] = {}
+        self.repeated: list[tuple[Path, int]] = []  # a key seen twice in one object
 
     def ws(self) -> None:
         t, n = self.t, len(self.t)
@@ -38,6 +40,8 @@ class _Scanner:
                 self.ws()
                 start = self.i
                 key = self.string()
+                if (*path, key) in self.pos:
+                    self.repeated.append(((*path, key), start))
                 self.pos.setdefault((*path, key), start)
                 self.ws()
                 self.i += 1  # ':'
@@ -82,19 +86,30 @@ class _Scanner:
         return json.loads(t[start:self.i])
 
 
-def positions(text: str) -> dict[Path, tuple[int, int]]:
-    """Path → (line, column), 1-based; the root is at its first non-blank character."""
+def _scan(text: str) -> _Scanner:
     s = _Scanner(text)
     s.ws()
     s.pos[()] = s.i
-    with contextlib.suppress(IndexError, ValueError):  # positions found so far stay usable
+    # positions found so far stay usable (a text nested too deeply for the scanner included)
+    with contextlib.suppress(IndexError, ValueError, RecursionError):
         s.value(())
-    out = {}
-    for p, off in s.pos.items():
-        line = text.count("\n", 0, off) + 1
-        col = off - (text.rfind("\n", 0, off) + 1) + 1
-        out[p] = (line, col)
-    return out
+    return s
+
+
+def _line_col(text: str, off: int) -> tuple[int, int]:
+    return text.count("\n", 0, off) + 1, off - (text.rfind("\n", 0, off) + 1) + 1
+
+
+def positions(text: str) -> dict[Path, tuple[int, int]]:
+    """Path → (line, column), 1-based; the root is at its first non-blank character."""
+    return {p: _line_col(text, off) for p, off in _scan(text).pos.items()}
+
+
+def repeated_keys(text: str) -> list[tuple[Path, tuple[int, int], tuple[int, int]]]:
+    """Each key given twice in one object: its path, where it is repeated and where it was
+    first given."""
+    s = _scan(text)
+    return [(p, _line_col(text, off), _line_col(text, s.pos[p])) for p, off in s.repeated]
 
 
 def locate(text: str, path: Path) -> tuple[int, int]:

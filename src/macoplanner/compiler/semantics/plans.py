@@ -11,6 +11,7 @@ the unit of the control's setting, `verify` conditions parsed and lowered.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -77,27 +78,87 @@ def _guess(word: str, pool: Any) -> str | None:
 # ------------------------------------------------------------------ JSON documents
 
 
+MAX_BYTES = 16 * 2**20  # a plan, state or memory document is small; more is a mistake
+MAX_DEPTH = 32  # nesting of objects and arrays; the documents need at most 4 levels
+
+
+class _Constant:
+    """`NaN`, `Infinity` or `-Infinity` in a JSON text (which the standard forbids and Python's
+    reader takes anyway): kept as a marker so the walk can report it with its position."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+
 def read_json(path: str | Path) -> tuple[str, Any]:
-    """The text and the value of a JSON file; E100 for unreadable, empty or invalid JSON."""
+    """The text and the value of a JSON file. E100 for an unreadable, empty, invalid, too large
+    or too deeply nested one, or one with NaN/Infinity; E101 for a repeated key or a number
+    that is not finite (`1e999`): none of them is ever resolved by a guess."""
     p = str(path)
     try:
+        if Path(path).stat().st_size > MAX_BYTES:
+            raise InputError([Issue("E100", f"{p} is larger than {MAX_BYTES // 2**20} MiB",
+                                    (), None, 1, 1)], p)
         text = Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
         raise InputError([Issue("E100", f"no such file: {p}")], p) from None
     except (OSError, UnicodeDecodeError) as e:
         reason = e.strerror if isinstance(e, OSError) and e.strerror else str(e)
         raise InputError([Issue("E100", f"cannot read {p}: {reason}")], p) from None
+    return text, parse_json(text, p)
+
+
+def parse_json(text: str, file: str = "<input>") -> Any:
+    """`read_json` for a text already read."""
     if not text.strip():
         raise InputError([Issue("E100", "the file is empty (expected a JSON object)", (),
-                                None, 1, 1)], p, text)
+                                None, 1, 1)], file, text)
+    repeated: list[bool] = []
+
+    def pairs(items: list[tuple[str, Any]]) -> dict[str, Any]:
+        out = dict(items)
+        if len(out) < len(items):
+            repeated.append(True)
+        return out
+
     try:
-        return text, json.loads(text)
+        obj = json.loads(text, object_pairs_hook=pairs, parse_constant=_Constant)
     except json.JSONDecodeError as e:
         raise InputError([Issue("E100", f"invalid JSON: {e.msg}", (), None, e.lineno,
-                                e.colno)], p, text) from None
+                                e.colno)], file, text) from None
     except RecursionError:
-        raise InputError([Issue("E100", "invalid JSON: nested too deeply", (), None, 1, 1)],
-                         p, text) from None
+        raise InputError([Issue("E100", f"invalid JSON: nested deeper than {MAX_DEPTH} levels",
+                                (), None, 1, 1)], file, text) from None
+    from macoplanner.compiler.semantics.jsonpos import repeated_keys
+
+    issues = [Issue("E101", f"the key '{p[-1]}' is given twice (first at line {first[0]}, "
+                    f"column {first[1]})", p, "give each key once", at[0], at[1])
+              for p, at, first in (repeated_keys(text) if repeated else ())]
+    issues += _hostile_values(obj)
+    if issues:
+        raise InputError(issues, file, text)
+    return obj
+
+
+def _hostile_values(obj: Any) -> list[Issue]:
+    """NaN/Infinity, numbers too large to be finite and nesting beyond `MAX_DEPTH`."""
+    out = []
+    stack: list[tuple[Any, JsonPath]] = [(obj, ())]
+    while stack:
+        o, path = stack.pop()
+        if isinstance(o, dict | list) and len(path) >= MAX_DEPTH:
+            return [Issue("E100", f"invalid JSON: nested deeper than {MAX_DEPTH} levels", path)]
+        if isinstance(o, dict):
+            stack.extend((v, (*path, k)) for k, v in o.items())
+        elif isinstance(o, list):
+            stack.extend((v, (*path, i)) for i, v in enumerate(o))
+        elif isinstance(o, _Constant):
+            out.append(Issue("E100", f"invalid JSON: {o.name} is not a JSON value", path,
+                             "give a finite number, or null for an unknown value"))
+        elif isinstance(o, float) and not math.isfinite(o):
+            out.append(Issue("E101", "the number is too large to be finite", path,
+                             "give a finite number, or null for an unknown value"))
+    return sorted(out, key=lambda i: str(i.path))
 
 
 def schema_issues(err: Any, prefix: JsonPath = ()) -> list[Issue]:
@@ -105,7 +166,8 @@ def schema_issues(err: Any, prefix: JsonPath = ()) -> list[Issue]:
     out = []
     for e in err.errors()[:20]:
         loc = tuple(x for x in e.get("loc", ()) if not (isinstance(x, str) and "[" in x))
-        loc = tuple(x for x in loc if x not in ("str", "float", "bool", "int"))
+        loc = tuple(x for x in loc
+                    if x not in ("str", "float", "bool", "int", "constrained-float"))
         kind = e.get("type", "")
         if kind == "extra_forbidden":
             msg = f"unknown key '{loc[-1]}'" if loc else "unknown key"
@@ -243,10 +305,18 @@ def normalize_one(linked: LinkedDevice, prim: str, target: str | None, value: An
         value, unit = number[0], unit or number[1]
     slot_unit = c.value_unit(sym.slots)
     try:
-        v = linked.cd.units.convert(float(value), unit or c.unit or slot_unit, slot_unit)
+        v = finite(linked.cd.units.convert(float(value), unit or c.unit or slot_unit,
+                                           slot_unit))
     except ValueError as e:
         raise InputError([Issue("E105", f"rotate({target}): {e}", (*path, "unit"))]) from None
     return Action("rotate", target, float(v))
+
+
+def finite(v: float) -> float:
+    """`v`, or ValueError when it is NaN or infinite (a unit conversion can overflow)."""
+    if not math.isfinite(v):
+        raise ValueError(f"{v} is not a finite number")
+    return v
 
 
 def _an(word: str) -> str:
@@ -254,7 +324,8 @@ def _an(word: str) -> str:
 
 
 def _number(value: Any) -> tuple[float, str | None] | None:
-    """`"30"` or `"30 Hz"` as (30.0, unit)."""
+    """`"30"` or `"30 Hz"` as (30.0, unit); None for anything else, `"inf s"`, `"nan Hz"` and
+    `"1e999 V"` included (Python's `float` reads them, a reading of a panel is never one)."""
     if not isinstance(value, str):
         return None
     parts = value.split()
@@ -262,9 +333,13 @@ def _number(value: Any) -> tuple[float, str | None] | None:
         num = float(parts[0]) if parts else None
     except ValueError:
         return None
-    if num is None or len(parts) > 2:
+    if num is None or len(parts) > 2 or not math.isfinite(num):
         return None
     return num, parts[1] if len(parts) == 2 else None
+
+
+def _clip(text: str, n: int = 60) -> str:
+    return text if len(text) <= n else text[:n - 1] + "…"
 
 
 def verify_condition(linked: LinkedDevice, condition: Any, path: JsonPath) -> str:
@@ -283,7 +358,7 @@ def verify_condition(linked: LinkedDevice, condition: Any, path: JsonPath) -> st
         except SpecError as e:
             d = e.diagnostics[0]
             raise InputError([Issue("E101", f"the verify condition does not parse: {d.message} "
-                                    f"(at column {d.column} of {json.dumps(condition)})",
+                                    f"(at column {d.column} of {_clip(json.dumps(condition))})",
                                     cpath, d.help)]) from None
     else:
         expr = condition
