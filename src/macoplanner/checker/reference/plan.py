@@ -51,7 +51,10 @@ def read_plan(m: Model, plan: Plan | dict[str, Any], parse: Parse
         var = m.setting(name)
         if var is None or v is None:
             raise RefInputError(f"initial state: {name} is not a variable with a value")
-        x[var] = _value(m, var, v)
+        value = _value(m, var, v)
+        if var in given and x[var] != value:  # `LOAD_SWITCH` and `load`: never by key order
+            raise RefInputError(f"initial state: {var} is given twice, with different values")
+        x[var] = value
         given.add(var)
     _observe(m, x, given, seen)
     return x, [_act(m, s, parse) for s in doc.steps]
