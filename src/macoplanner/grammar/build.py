@@ -185,6 +185,11 @@ class Build(Declarations, Transformer_NonRecursive):
 
     # -- action model
     @v_args(meta=True)
+    def only_when(self, meta, c):
+        c, prov = self._split(list(c), M.Provenance)
+        return ("only", M.Requirement(condition=c[0], span=self._span(meta), provenance=prov))
+
+    @v_args(meta=True)
     def requires(self, meta, c):
         c, prov = self._split(list(c), M.Provenance)
         msg = unquote(str(c[1])) if len(c) > 1 else None
@@ -207,6 +212,7 @@ class Build(Declarations, Transformer_NonRecursive):
             pattern=c[0],
             requires=tuple(x for x in c[1:] if isinstance(x, M.Requirement)),
             effects=tuple(x for x in c[1:] if isinstance(x, M.Effect)),
+            only_when=tuple(x[1] for x in c[1:] if isinstance(x, tuple) and x[0] == "only"),
             span=self._span(meta), provenance=prov,
         )
 

@@ -24,6 +24,9 @@ class At:
     span: Span | None
 
 
+_UNKNOWN_DEFAULT = object()  # `state x: bool = unknown`
+
+
 def unquote(s: str) -> str:
     body = s[1:-1]
     return re.sub(r"\\(.)", lambda m: {"n": "\n", "t": "\t"}.get(m.group(1), m.group(1)), body)
@@ -87,13 +90,18 @@ class Declarations(Spans):
         spans = {k: x.span for k, x in (("unit", unit), ("range", rng)) if x and x.span}
         return ("number", (), unit and unit.value, rng and rng.value, spans)
 
+    def unknown_default(self, c):
+        return _UNKNOWN_DEFAULT
+
     @v_args(meta=True)
     def state(self, meta, c):
         c, prov = self._split(list(c), M.Provenance)
         kind, values, unit, rng, spans = c[1]
         default = c[2] if len(c) > 2 else None
+        unknown = default is _UNKNOWN_DEFAULT
         return M.StateVar(name=str(c[0]), type=kind, values=values, unit=unit, range=rng,
-                          default=default, span=self._span(meta), provenance=prov,
+                          default=None if unknown else default, unknown_default=unknown,
+                          span=self._span(meta), provenance=prov,
                           spans={**self._named(c[0]), **spans})
 
     # -- controls: every part is (field, value, spans)

@@ -16,6 +16,7 @@ from typing import Any
 from macoplanner.grammar.build import DeviceBlock
 from macoplanner.grammar.diagnostics import Diagnostic, SpecError
 from macoplanner.grammar.parser import ParsedFile, parse_source
+from macoplanner.ir_schema import expr as X
 from macoplanner.ir_schema import model as M
 
 _CATEGORIES: dict[type, str] = {
@@ -143,6 +144,7 @@ def _merge(name: str, parts: list[tuple[str, DeviceBlock]]) -> M.Device:
                     title = item[1]
             else:
                 cats[_CATEGORIES[type(item)]].append(item)
+    cats["safety"] += [k for a in cats["actions"] for k in only_when_clauses(a)]
     by_alias = {m.alias: m.file for m in manuals}
     for key, items in cats.items():
         cats[key] = [_resolve_provenance(i, by_alias) for i in items]
@@ -152,6 +154,22 @@ def _merge(name: str, parts: list[tuple[str, DeviceBlock]]) -> M.Device:
         manuals=tuple(manuals), span=first.span, spans={"name": first.name_span},
         **{k: tuple(v) for k, v in cats.items()},
     )
+
+
+def only_when_clauses(action: M.ActionRule) -> list[M.SafetyClause]:
+    """`only when C` on an action is the safety clause `when !C forbid PATTERN`: one meaning
+    for every consumer (checker, reference, PDDL, lint), printed back inside the action."""
+    p = action.pattern
+    t = p.target
+    parts = [p.primitive, t.name if isinstance(t, X.TargetName) else
+             t.control_kind if isinstance(t, X.TargetKind) else "any"]
+    if isinstance(p.value, X.Ref):
+        parts.append(p.value.name)
+    name = "_".join(parts) + "_only_when"
+    return [M.SafetyClause(name=name if i == 0 else f"{name}_{i + 1}",
+                           trigger=X.Not(arg=r.condition, span=r.condition.span),
+                           forbid=(p,), from_action=True, span=r.span, provenance=r.provenance)
+            for i, r in enumerate(action.only_when)]
 
 
 def _resolve_provenance(obj: Any, manuals: dict[str, str]) -> Any:

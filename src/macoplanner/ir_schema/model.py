@@ -61,6 +61,8 @@ class StateVar(Item):
     unit: str | None = None
     range: tuple[float, float] | None = None
     default: Ref | BoolLit | Quantity | None = None
+    unknown_default: bool = Field(
+        default=False, description="declared `= unknown`: unknown until the state gives it")
 
 
 class Geometry(_Model):
@@ -128,6 +130,8 @@ class ActionRule(Item):
     pattern: Pattern
     requires: tuple[Requirement, ...] = ()
     effects: tuple[Effect, ...] = ()
+    only_when: tuple[Requirement, ...] = Field(
+        default=(), description="`only when C`: the loader derives one safety clause from each")
 
 
 class AutoTransition(Item):
@@ -204,6 +208,8 @@ class SafetyClause(Item):
     name: str
     trigger: Expr
     forbid: tuple[Pattern, ...]
+    from_action: bool = Field(
+        default=False, description="derived from an action's `only when` (fmt prints it there)")
 
 
 class Parameter(Item):

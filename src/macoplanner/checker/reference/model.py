@@ -98,6 +98,8 @@ class Model:
     @staticmethod
     def _default(s: M.StateVar) -> Value | None:
         d = s.default
+        if s.unknown_default:  # no default: only the plan's initial state can give it
+            return None
         if s.type == "enum":
             return d.name if isinstance(d, X.Ref) else (s.values[0] if s.values else None)
         if s.type == "bool":

@@ -54,6 +54,9 @@ def read_plan(m: Model, plan: Plan | dict[str, Any], parse: Parse
         x[var] = _value(m, var, v)
         given.add(var)
     _observe(m, x, given, seen)
+    loose = sorted(n for n, v in x.items() if v is None)
+    if loose:  # a fact declared `= unknown` that neither the plan nor an LED gave
+        raise Unknown(f"{', '.join(loose)} declared without a default and not given")
     return x, [_act(m, s, parse) for s in doc.steps]
 
 

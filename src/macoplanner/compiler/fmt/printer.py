@@ -117,7 +117,8 @@ def _state(s: M.StateVar) -> str:
         ty = "bool"
     else:
         ty = "number" + _unit(s.unit) + (f" {interval_text(s.range)}" if s.range else "")
-    default = f" = {X.operand_text(s.default)}" if s.default is not None else ""
+    default = (" = unknown" if s.unknown_default else
+               f" = {X.operand_text(s.default)}" if s.default is not None else "")
     return f"state {s.name}: {ty}{default}{prov_text(s.provenance)}"
 
 
@@ -193,6 +194,10 @@ def _requirement(r: M.Requirement) -> Node:
     return _leaf(text + prov_text(r.provenance), r.span)
 
 
+def _only_when(r: M.Requirement) -> Node:
+    return _leaf(f"only when {X.to_text(r.condition)}{prov_text(r.provenance)}", r.span)
+
+
 def _effect(e: M.Effect) -> Node:
     text = f"set {e.var} {e.op} {X.operand_text(e.value)}"
     if e.when is not None:
@@ -201,7 +206,8 @@ def _effect(e: M.Effect) -> Node:
 
 
 def _action(a: M.ActionRule) -> Node:
-    body = _by_source([_requirement(r) for r in a.requires] + [_effect(e) for e in a.effects])
+    body = _by_source([_requirement(r) for r in a.requires] + [_only_when(r) for r in a.only_when]
+                      + [_effect(e) for e in a.effects])
     return Node(f"action {X.pattern_text(a.pattern)}", body, prov_text(a.provenance),
                 _span_rng(a.span), compact=True)
 
@@ -411,7 +417,9 @@ def device_node(device: M.Device) -> Node:
         body.append(item_node(("title", device.title)))
     body.extend(item_node(m) for m in device.manuals)
     for group in _GROUPS:
-        nodes = [item_node(i) for i in getattr(device, group)]
+        # A clause derived from an action's `only when` is printed inside the action.
+        nodes = [item_node(i) for i in getattr(device, group)
+                 if not getattr(i, "from_action", False)]
         if nodes and body:
             nodes[0].blank = True
         body.extend(nodes)

@@ -61,7 +61,11 @@ class _Builder:
         self.cd = cd
         self.sym = cd.symbols
         self.x = list(cd.defaults)
-        self.reasons: dict[str, str] = {}
+        # A fact declared `= unknown` stays unknown until the state gives it.
+        self.reasons: dict[str, str] = {
+            n: f"no default: confirm {n} in the state"
+            for n, v in zip((s.name for s in self.sym.slots), self.x, strict=True)
+            if v is UNKNOWN}
         self.explicit: set[int] = set()
         self.observed: list[tuple[str, C.LCond, bool, JsonPath]] = []  # (what, cond, want)
         self.issues: list[Issue] = []

@@ -21,7 +21,7 @@ from macoplanner.compiler.semantics.patterns import PatternTable, pattern_key
 from macoplanner.compiler.semantics.rules import AtomC, RuleC, lower_rules
 from macoplanner.compiler.semantics.symtab import ControlInfo, SlotInfo, Source, Symbols
 from macoplanner.compiler.semantics.unitconv import UnitTable, build_table
-from macoplanner.compiler.semantics.values import fmt_number
+from macoplanner.compiler.semantics.values import UNKNOWN, fmt_number
 from macoplanner.grammar.diagnostics import SpecError
 from macoplanner.ir_schema import kinds as K
 
@@ -275,6 +275,9 @@ class _Compiler:
         out: list[Any] = []
         for s, info in zip(self.statevars, sym.slots, strict=True):
             d = s.default
+            if s.unknown_default:  # a fact the state must give: fail closed until it does
+                out.append(UNKNOWN)
+                continue
             if info.type == "enum":
                 v: Any = d.name if isinstance(d, X.Ref) else (info.values[0] if info.values
                                                               else None)
