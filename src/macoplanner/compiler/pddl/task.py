@@ -69,9 +69,12 @@ def resolve(linked: LinkedDevice, initial_state: dict[str, Any],
     cd = linked.cd
     x = abstract(cd, initial_state)
     unknown = [cd.symbols.slots[i].name for i, v in enumerate(x.values) if v is UNKNOWN]
-    if unknown:
+    if unknown:  # fail closed: no plan is searched on a guessed fact
         raise InputError([Issue("E105", f"the initial state leaves {', '.join(unknown)} "
-                                "unknown; reachability needs every value", ("initial_state",))])
+                                "unknown; reachability needs every value",
+                                ("initial_state",), "confirm " + ", ".join(unknown)
+                                + " in the initial state (facts declared `= unknown` have no "
+                                "default)")])
     lowered = None
     text = None
     if goal is not None:
