@@ -90,6 +90,12 @@ _TABLE: list[tuple[str, str, str, str, str]] = [
     ("E031", "bad-step-reference", "error", "a step number names no step",
      "`guard C then goto N` must name a step of the same procedure, and `expect rejected { "
      "RULE at N }` a step of the test (1-based); step numbers of a procedure must be unique."),
+    ("W034", "permissive-default", "warning",
+     "a fact a constraint needs is assumed to hold by default",
+     "A boolean state variable that defaults to true, that an action's `requires`, a safety "
+     "clause, an FSM guard or a rule reads as the permitting value, and that the panel does "
+     "not show (no binding, display or LED reads it), lets every plan pass as if the check had "
+     "been made. Declare it `= unknown`: the checker then rejects until the state confirms it."),
     ("W040", "missing-provenance", "warning", "an item has no manual provenance",
      "Every compiled item should cite its manual: `@alias:LINE-LINE \"quote\"`."),
     ("E041", "provenance-out-of-range", "error", "a provenance span lies outside the manual",

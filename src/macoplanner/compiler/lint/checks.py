@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from macoplanner.compiler.lint.actions import check_actions
 from macoplanner.compiler.lint.context import Lint
 from macoplanner.compiler.lint.domains import check_declarations
+from macoplanner.compiler.lint.facts import check_permissive_defaults
 from macoplanner.compiler.lint.fsm_static import check_fsms
 from macoplanner.compiler.lint.layout import check_layout
 from macoplanner.compiler.lint.names import check_names
@@ -41,6 +42,7 @@ def static_checks(result: LoadResult) -> StaticReport:
         types = Types(lint)
         check_names(lint)
         check_declarations(lint, types)
+        check_permissive_defaults(lint)
         check_actions(lint, types)
         check_fsms(lint, types)
         check_procedures(lint, types)
