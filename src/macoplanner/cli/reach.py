@@ -91,6 +91,9 @@ def human(handle: Any, resolved: Any, sol: Any, diag: Any) -> str:
     if resolved.initial_state:
         lines.append("from: " + ", ".join(f"{k} = {_v(v)}"
                                            for k, v in resolved.initial_state.items()))
+    if resolved.assumed:  # unconfirmed facts are searched at the value that permits least
+        lines.append("not confirmed, so taken as not holding: " + ", ".join(
+            f"{k} = {_v(v)}" for k, v in resolved.assumed.items()))
     if sol.reachable:
         n = len(sol.actions)
         lines.append(f"reachable: a shortest plan of {n} step{'s' if n != 1 else ''} "

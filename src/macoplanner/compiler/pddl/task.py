@@ -9,7 +9,7 @@ did-you-mean hints, rendered as `file:line:col` diagnostics (exit 2).
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +27,8 @@ class ResolvedTask:
     x0: list[Any]
     goal: tuple[Any, ...] | None  # lowered condition (checker.conditions); None: no goal
     goal_text: str | None
+    # facts declared `= unknown` the task did not confirm, at their restrictive value
+    assumed: dict[str, bool] = field(default_factory=dict)
 
 
 def load_task(path: str | Path) -> tuple[Any, str]:
@@ -62,12 +64,19 @@ def goal_text(goal: dict[str, Any] | str) -> str:
 
 def resolve(linked: LinkedDevice, initial_state: dict[str, Any],
             goal: dict[str, Any] | str | None) -> ResolvedTask:
-    """x0 = Abs(initial_state) (every value must be known: a plan cannot be searched from an
-    unknown state) and the goal lowered to the checker's conditions."""
+    """x0 = Abs(initial_state) and the goal lowered to the checker's conditions. Every value
+    must be known: a plan cannot be searched from an unknown state. A fact declared
+    `= unknown` that the task does not confirm is searched at its restrictive value (the one
+    no constraint reads as permitting: `semantics/facts.py`), so no step relies on it."""
     from macoplanner.compiler.semantics.abstraction import abstract
 
     cd = linked.cd
     x = abstract(cd, initial_state)
+    assumed: dict[str, bool] = {}
+    for i, v in enumerate(x.values):
+        name = cd.symbols.slots[i].name
+        if v is UNKNOWN and name in cd.restrictive and name not in initial_state:
+            x.values[i] = assumed[name] = cd.restrictive[name]
     unknown = [cd.symbols.slots[i].name for i, v in enumerate(x.values) if v is UNKNOWN]
     if unknown:  # fail closed: no plan is searched on a guessed fact
         raise InputError([Issue("E105", f"the initial state leaves {', '.join(unknown)} "
@@ -85,7 +94,7 @@ def resolve(linked: LinkedDevice, initial_state: dict[str, Any],
                 _lower(linked, goal_text({k: v}), ("goal", k))
         text = goal_text(goal)
         lowered = _lower(linked, text, ("goal",))
-    return ResolvedTask(cd.name, dict(initial_state), x.values, lowered, text)
+    return ResolvedTask(cd.name, dict(initial_state), x.values, lowered, text, assumed)
 
 
 def _lower(linked: LinkedDevice, text: str, path: tuple[str, ...]) -> tuple[Any, ...]:

@@ -17,6 +17,7 @@ from typing import TYPE_CHECKING, Any
 
 from macoplanner.compiler.semantics import conditions as C
 from macoplanner.compiler.semantics.definitions import Definitions, verify_table
+from macoplanner.compiler.semantics.facts import restrictive
 from macoplanner.compiler.semantics.patterns import PatternTable, pattern_key
 from macoplanner.compiler.semantics.rules import AtomC, RuleC, lower_rules
 from macoplanner.compiler.semantics.symtab import ControlInfo, SlotInfo, Source, Symbols
@@ -137,6 +138,9 @@ class CompiledDevice:
     # canonical text → lowered condition, for the one-atom conditions a plan's `verify` step
     # usually has (`LED_ON == OFF`, `load == ON`, `voltage_ok`): no parser on the check path
     verify_table: dict[str, C.LCond] = field(default_factory=dict)
+    # fact declared `= unknown` → the value no constraint reads as permitting (facts.py): what
+    # reachability assumes of a fact its task does not confirm
+    restrictive: dict[str, bool] = field(default_factory=dict)
 
     def rule_names(self) -> list[str]:
         """Everything `test` coverage counts: LTLf rules, safety clauses, Safety FSMs."""
@@ -399,7 +403,9 @@ class _Compiler:
         return CompiledDevice(
             d.name, d.title, sym, self.units, self.patterns, self.conds, self.values, defaults,
             tuple(actions), tuple(autos), tuple(safety), tuple(fsms), tuple(limits),
-            tuple(atoms), tuple(rules), code, tuple(d.files), table)
+            tuple(atoms), tuple(rules), code, tuple(d.files), table,
+            {n: v for n, v in restrictive(d).items()
+             if (s := d.state(n)) is not None and s.unknown_default})
 
     def fsm(self, sym: Symbols, low: C.Lowerer, f: Any) -> FsmC:
         from macoplanner.ir_schema import expr as X
