@@ -6,13 +6,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from checker_support import SHIPPED, compile_text, rules_at, run, run_compiled, step
-from pddl_support import handle
 
+from checker_support import SHIPPED, compile_text, rules_at, run, run_compiled, step
 from macoplanner.checker.reference import ReferenceVerifier
 from macoplanner.compiler.fmt.printer import format_parsed
 from macoplanner.grammar.loader import load_spec
 from macoplanner.grammar.parser import parse_condition, parse_source
+from pddl_support import handle
 
 TOY = """device toy {
   manual m "toy.md"

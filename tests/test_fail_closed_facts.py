@@ -6,8 +6,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from checker_support import SHIPPED, compile_text, rules_at, run, run_compiled, step
 
+from checker_support import SHIPPED, compile_text, rules_at, run, run_compiled, step
 from macoplanner.checker.reference import ReferenceVerifier, Unknown
 from macoplanner.compiler.fmt.printer import format_parsed
 from macoplanner.compiler.semantics.facts import permissive, restrictive
