@@ -72,7 +72,9 @@ def test_an_led_observation_fixes_what_it_pins_down_in_both_verifiers() -> None:
     """LED_AC_OK is lit when battery == ON & engine == RUNNING & voltage_ok: seen lit, it
     pins all three, so the reference starts from them and agrees with the checker."""
     c = checks("generator")
-    plan = {"device": "generator", "initial_state": {"LED_AC_OK": "ON"}, "steps": []}
+    confirmed = {"compartment_ok": True, "estop_cause_corrected": True}  # facts without default
+    plan = {"device": "generator", "initial_state": {"LED_AC_OK": "ON", **confirmed},
+            "steps": []}
     ref, detail = c.reference(plan)
     assert ref.kind == "result" and detail is not None
     assert {k: detail.states[0][k] for k in ("battery", "engine", "voltage_ok")} == \
@@ -219,9 +221,11 @@ def test_a_crash_is_found_and_shrunk_to_the_step_that_causes_it(
         if info["optimized"]["outcome"] == "crash":
             crashes.append(json.loads(Path(p).read_text()))
     assert crashes
-    # The crash alone shrinks to one rotate from the default state; a crash together with
+    # The crash alone shrinks to one rotate from the default state (with the facts declared
+    # without a default confirmed, which the reference needs); a crash together with
     # something else (a step the reference refuses as input) keeps what shows that too.
-    assert any(plan["initial_state"] == {} and [s["action"] for s in plan["steps"]]
+    facts = {s.name for s in device("motor_drive").states if s.unknown_default}
+    assert any(set(plan["initial_state"]) <= facts and [s["action"] for s in plan["steps"]]
                == ["rotate"] for plan in crashes), crashes
     c = checks("motor_drive")
     for plan in crashes:
@@ -279,7 +283,9 @@ def test_reference_agrees_on_every_spec_test(name: str) -> None:
 def test_reference_reports_what_the_docs_say() -> None:
     """TG-03's first hazard from the manual: OFF under load (rule, clause and FSM)."""
     c = checks("generator")
-    plan = {"device": "generator", "initial_state": {"engine": "RUNNING", "load": "ON"},
+    confirmed = {"compartment_ok": True, "estop_cause_corrected": True}  # facts without default
+    plan = {"device": "generator",
+            "initial_state": {"engine": "RUNNING", "load": "ON", **confirmed},
             "steps": [{"action": "press", "target": "OFF_BUTTON"}]}
     ref = c.ref.run(plan)
     assert ref.verdict == "rejected"

@@ -283,8 +283,16 @@ class PlanSpace:
         return out
 
     def plan(self, initial: dict[str, Any], steps: list[Step]) -> Plan:
-        return {"device": self.device.name, "initial_state": dict(initial),
-                "steps": list(steps)}
+        """A plan; facts declared `= unknown` that `initial` leaves out are confirmed (at the
+        value that permits, so the steps that need them are explored): the reference cannot
+        read a plan that leaves one unknown."""
+        state = dict(initial)
+        for s in self.device.states:
+            if s.unknown_default and s.name not in state:
+                state[s.name] = (not self.cd.restrictive.get(s.name, False) if s.type == "bool"
+                                 else s.values[0] if s.type == "enum"
+                                 else (s.range[0] if s.range else 0))
+        return {"device": self.device.name, "initial_state": state, "steps": list(steps)}
 
     def step_of(self, a: Action) -> Step:
         """A normalized checker action as a plan.json step."""

@@ -17,7 +17,6 @@ from typing import TYPE_CHECKING, Any
 
 from macoplanner.compiler.semantics import conditions as C
 from macoplanner.compiler.semantics.definitions import Definitions, verify_table
-from macoplanner.compiler.semantics.facts import restrictive
 from macoplanner.compiler.semantics.patterns import PatternTable, pattern_key
 from macoplanner.compiler.semantics.rules import AtomC, RuleC, lower_rules
 from macoplanner.compiler.semantics.symtab import ControlInfo, SlotInfo, Source, Symbols
@@ -346,6 +345,8 @@ class _Compiler:
 
     def compile(self) -> CompiledDevice:
         from macoplanner.ir_schema import expr as X
+
+        from macoplanner.compiler.semantics.facts import restrictive
 
         d = self.device
         sym = self.symbols()
