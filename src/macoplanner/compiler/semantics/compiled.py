@@ -344,9 +344,8 @@ class _Compiler:
         return tuple(out)
 
     def compile(self) -> CompiledDevice:
-        from macoplanner.ir_schema import expr as X
-
         from macoplanner.compiler.semantics.facts import restrictive
+        from macoplanner.ir_schema import expr as X
 
         d = self.device
         sym = self.symbols()
