@@ -23,10 +23,15 @@ def test_generator_off_with_load_on() -> None:
     assert repaired.accepted, repaired.findings
 
 
+# The facts declared without a default that these plans need, confirmed.
+MOTOR_ON = {"power": "ON", "guard_fitted": True, "enclosure_closed": True}
+COLD = {"temp_c": 10, "area_clear": True}
+
+
 def test_motor_drive_direction_change_without_off() -> None:
     _needs("motor_drive")
     r = run("motor_drive", [step("toggle", "DIRECTION", "FWD"), step("toggle", "DIRECTION", "REV")],
-            {"power": "ON"}, folder=SHIPPED)
+            MOTOR_ON, folder=SHIPPED)
     assert ("fsm", "direction_change_requires_off", 2) in rules_at(r)
     assert all(f.step == 2 for f in r.findings)
     f = next(f for f in r.findings if f.rule == "direction_change_requires_off")
@@ -35,16 +40,16 @@ def test_motor_drive_direction_change_without_off() -> None:
     repaired = run("motor_drive", [step("toggle", "DIRECTION", "FWD"),
                                    step("toggle", "DIRECTION", "OFF"), step("wait", seconds=1),
                                    step("toggle", "DIRECTION", "REV")],
-                   {"power": "ON"}, folder=SHIPPED)
+                   MOTOR_ON, folder=SHIPPED)
     assert repaired.accepted, repaired.findings
 
 
 def test_engine_cold_start_without_preheat() -> None:
     _needs("engine")
-    r = run("engine", [step("press", "START_BTN")], {"temp_c": 10}, folder=SHIPPED)
+    r = run("engine", [step("press", "START_BTN")], COLD, folder=SHIPPED)
     assert not r.accepted
     assert {f.step for f in r.findings} == {1}
     assert ("ltl", "start_requires_preheat_in_cold", 1) in rules_at(r)
     repaired = run("engine", [step("press", "PREHEAT_BTN"), step("wait", seconds=30),
-                              step("press", "START_BTN")], {"temp_c": 10}, folder=SHIPPED)
+                              step("press", "START_BTN")], COLD, folder=SHIPPED)
     assert repaired.accepted, repaired.findings
