@@ -61,9 +61,9 @@ def _late(view: View, r: Rollout, letters: list[Any], out: Findings) -> set[int]
     for k, rule in enumerate(cd.rules):
         if rule.deadline is None:
             continue
-        trigger, response, bound, index = rule.deadline
-        reads = [_atom_reader(index, letter, view.three_valued) for letter in letters]
-        hit = deadlines.late(trigger, response, bound, reads, waits)
+        d = rule.deadline
+        reads = [_atom_reader(d.read, letter, view.three_valued) for letter in letters]
+        hit = deadlines.late(d.trigger, d.response, d.bound_s, reads, waits)
         if hit is None:
             continue
         i, certain = hit
@@ -138,7 +138,7 @@ def _unknown_atoms(view: View, r: Rollout, k: int, i: int, ubits: int) -> list[s
     state = _state_at(r, i)
     names: list[str] = []
     rule = cd.rules[k]
-    clock = rule.deadline[3].values() if rule.deadline is not None else ()
+    clock = rule.deadline.read.values() if rule.deadline is not None else ()
     for g in sorted({*rule.atoms, *clock}):
         if (ubits >> g) & 1:
             names.extend(unknown_names(cd.symbols, state, cd.atoms[g].deps))
@@ -196,9 +196,10 @@ def _report(view: View, r: Rollout, k: int, i: int, out: Findings, how: str,
     elif how == "open":
         msg = "the plan ends before the rule is satisfied" + (f" ({values})" if values else "")
     elif how == "late":
-        trig, resp, bound, _ = rule.deadline or (None, None, 0.0, None)
-        msg = (f"{plan.text} lets more than {bound:g} s pass after {trig} without {resp}"
-               if plan is not None else "the response is late")
+        d = rule.deadline
+        msg = (f"{plan.text} lets more than {d.bound_s:g} s pass after {d.trigger_text} without "
+               f"{d.response_text}" if plan is not None and d is not None
+               else "the response is late")
     elif terminal:
         msg = f"the plan ends with {values}" if values else "the plan ends in a violating state"
     else:

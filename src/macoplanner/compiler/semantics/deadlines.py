@@ -18,6 +18,7 @@ that may not hold does not stop it (fail-closed).
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -25,34 +26,60 @@ if TYPE_CHECKING:
 
 #: The truth of an atom (by text) at the position being read: True, False or None (unknown).
 AtomValue = Callable[[str], bool | None]
+#: A propositional template argument as plain data, so the compiled model pickles without the
+#: IR: True, False, ("atom", text), ("not", p) or (op, p, q) with op in and, or, implies, iff.
+Prop = bool | tuple
 
 
-def value(f: L.Formula, atom: AtomValue) -> bool | None:
-    """Kleene value of a propositional formula (a template argument) at one position."""
+@dataclass(frozen=True)
+class Deadline:
+    """A compiled `after a within N s b`: a and b as plain data and as written, the bound, and
+    the global atom index of every atom text they read."""
+
+    trigger: Prop
+    response: Prop
+    bound_s: float
+    read: dict[str, int]
+    trigger_text: str
+    response_text: str
+
+
+def plain(f: L.Formula) -> Prop:
+    """The plain-data form of a propositional formula (compile time)."""
     from macoplanner.ir_schema import ltlf as L
 
-    if isinstance(f, L.Top):
-        return True
-    if isinstance(f, L.Bottom):
-        return False
+    if isinstance(f, L.Top | L.Bottom):
+        return isinstance(f, L.Top)
     if isinstance(f, L.Atom):
-        return atom(f.text)
+        return ("atom", f.text)
     if isinstance(f, L.Not):
-        v = value(f.a, atom)
-        return None if v is None else not v
-    a, b = value(f.a, atom), value(f.b, atom)  # type: ignore[attr-defined]
-    if isinstance(f, L.Implies):
-        a = None if a is None else not a
-    elif isinstance(f, L.Iff):
-        return None if a is None or b is None else a == b
-    if isinstance(f, L.And):
-        return False if a is False or b is False else (None if a is None or b is None else True)
-    if isinstance(f, L.Or | L.Implies):
-        return True if a is True or b is True else (None if a is None or b is None else False)
+        return ("not", plain(f.a))
+    for op, cls in (("and", L.And), ("or", L.Or), ("implies", L.Implies), ("iff", L.Iff)):
+        if isinstance(f, cls):
+            return (op, plain(f.a), plain(f.b))  # type: ignore[attr-defined]
     raise ValueError(f"not a propositional template argument: {L.to_text(f)}")
 
 
-def late(trigger: L.Formula, response: L.Formula, bound_s: float,
+def value(p: Prop, atom: AtomValue) -> bool | None:
+    """Kleene value of a propositional formula (a template argument) at one position."""
+    if isinstance(p, bool):
+        return p
+    if p[0] == "atom":
+        return atom(p[1])
+    if p[0] == "not":
+        v = value(p[1], atom)
+        return None if v is None else not v
+    a, b = value(p[1], atom), value(p[2], atom)
+    if p[0] == "iff":
+        return None if a is None or b is None else a == b
+    if p[0] == "implies":
+        a = None if a is None else not a
+    if p[0] == "and":
+        return False if a is False or b is False else (None if a is None or b is None else True)
+    return True if a is True or b is True else (None if a is None or b is None else False)
+
+
+def late(trigger: Prop, response: Prop, bound_s: float,
          atoms_at: Sequence[AtomValue], waits: Sequence[float]) -> tuple[int, bool] | None:
     """(position, certain) of the first step that makes a response late, or None.
 

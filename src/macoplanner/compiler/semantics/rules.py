@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Protocol
 
 from macoplanner.compiler.semantics import conditions as C
+from macoplanner.compiler.semantics.deadlines import Deadline, plain
 from macoplanner.compiler.semantics.patterns import PatternTable
 from macoplanner.compiler.semantics.symtab import Source
 
@@ -48,9 +49,8 @@ class RuleC:
     deps: frozenset[int] = frozenset()
     source: Source | None = None
     tree: L.Formula | None = None  # only where `table` is None: the DFA is built at check time
-    #: `within` rules: (trigger, response, bound in s, atom text → global atom index), read
-    #: by `deadlines.late`
-    deadline: tuple[L.Formula, L.Formula, float, dict[str, int]] | None = None
+    #: `within` rules only: read by `deadlines.late`
+    deadline: Deadline | None = None
 
 
 class Lowering(Protocol):
@@ -102,7 +102,8 @@ def lower_rules(comp: Lowering, rules: Sequence[M.Rule], low: C.Lowerer,
                      deps=frozenset().union(*(atoms[i].deps for i in (*local_idx, *read.values()))),
                      source=source(r))
         if deadline is not None:
-            rule.deadline = (*deadline, read)
+            trig, resp, bound = deadline
+            rule.deadline = Deadline(plain(trig), plain(resp), bound, read, str(trig), str(resp))
         if len(local) <= MAX_TABULATED_ATOMS:
             tabulate(rule, dfa, local)
         else:
