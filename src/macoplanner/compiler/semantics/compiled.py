@@ -27,6 +27,7 @@ from macoplanner.grammar.diagnostics import SpecError
 from macoplanner.ir_schema import kinds as K
 
 if TYPE_CHECKING:
+    from macoplanner.compiler.semantics.types import VType
     from macoplanner.ir_schema import model as M
 
 
@@ -325,7 +326,8 @@ class _Compiler:
         return out
 
     # -- action model
-    def value_type(self, sym: Symbols, pattern: Any) -> C.VType | None:
+    def value_type(self, sym: Symbols, pattern: Any) -> VType | None:
+        from macoplanner.compiler.semantics.types import VType
         from macoplanner.ir_schema import expr as X
 
         if pattern.primitive not in ("toggle", "rotate"):
@@ -335,10 +337,10 @@ class _Compiler:
             c = sym.controls[t.name]
             if c.slot is not None:
                 info = sym.slots[c.slot]
-                return C.VType(info.type, info.values, info.unit)
+                return VType(info.type, info.values, info.unit)
             if c.positions:
-                return C.VType("enum", c.positions)
-        return C.VType("any")
+                return VType("enum", c.positions)
+        return VType("any")
 
     def effects(self, sym: Symbols, low: C.Lowerer, effects: Any) -> tuple[EffC, ...]:
         from macoplanner.ir_schema import expr as X
