@@ -23,7 +23,8 @@ from macoplanner.compiler.semantics.plans import InputError, normalize_one
 from macoplanner.grammar.loader import load_spec
 from macoplanner.grammar.parser import parse_condition
 
-RUNNING_FWD = {"power": "ON", "direction": "FWD", "running": True, "source": "PANEL"}
+RUNNING_FWD = {"power": "ON", "direction": "FWD", "running": True, "source": "PANEL",
+               "guard_fitted": True, "enclosure_closed": True}  # facts without a default
 REV_FORMS = [step("toggle", "DIRECTION", "REV"), step("rotate", "DIRECTION", "REV"),
              step("rotate", "DIRECTION", -45, unit="deg"),
              step("rotate", "DIRECTION", "-45 deg"),
@@ -66,7 +67,7 @@ def test_an_angle_form_is_the_same_action_and_matches_the_same_patterns() -> Non
 def test_an_angle_between_detents_counts_as_no_position() -> None:
     steps = [step("rotate", "DIRECTION", 20, unit="deg"),
              step("verify", condition="direction == FWD")]
-    opt, ref = _shipped(steps, {"power": "ON"})
+    opt, ref = _shipped(steps, {"power": "ON", "guard_fitted": True, "enclosure_closed": True})
     assert opt == ref == {("parameter", "detent:DIRECTION", 1)}
     r = run("motor_drive", steps, {"power": "ON"}, folder=SHIPPED)
     assert r.rollout.stopped == 1 and not r.accepted
