@@ -11,7 +11,10 @@
   violate an invariant there);
 * renaming: writing the plan's quantities in other units (300 s as 5 min, 25 Hz as 0.025 kHz)
   changes nothing. Only renamings that round-trip exactly through both verifiers' unit
-  conversions are used, so that float rounding is never mistaken for a bug.
+  conversions are used, so that float rounding is never mistaken for a bug;
+* detent: writing each step that names a position of a control with declared angles as the
+  rotate by that position's detent angle (`fuzz_gen.angle_forms`, form 0) is the same act:
+  the same verdict and the same (kind, rule, step) violations, whatever the step's text.
 
 Each failure has a `key`: the check and what went wrong, without step numbers. The fuzz run
 (`fuzz_run`) shrinks a failing plan with hypothesis while the same key still fails, so that
@@ -36,6 +39,8 @@ RENAMES = ("s", "min", "h", "ms", "Hz", "kHz", "mHz", "rpm", "mW", "W", "kW", "d
            "degF", "deg", "rad", "V", "mV", "kV", "%", "bar", "kPa", "mm", "cm", "m", "A",
            "mA")
 Plan = dict[str, Any]
+#: The most completions of facts left unknown that one plan's check judges.
+MAX_COMPLETIONS = 64
 
 
 @dataclass(frozen=True)
@@ -46,6 +51,7 @@ class Outcome:
     verdict: str | None = None
     triples: frozenset[tuple[str, str, int]] = frozenset()
     message: str = ""
+    facts: tuple[str, ...] = ()  # unknown: the facts left unknown that completions may give
 
     def signature(self) -> tuple[Any, ...]:
         if self.kind == "result":
@@ -61,7 +67,7 @@ class Outcome:
 
 @dataclass
 class Failure:
-    check: str  # differential | extension | minimality | renaming
+    check: str  # differential | extension | minimality | renaming | detent
     message: str
     plan: Plan
     key: tuple[Any, ...]  # the check and the fault, steps left out: what shrinking keeps
@@ -122,7 +128,7 @@ class Checks:
             r = self.ref.run(plan)
         except Unknown as e:
             self.unread += 1
-            return Outcome("unknown", message=str(e)), None
+            return Outcome("unknown", message=str(e), facts=e.facts), None
         except RefInputError as e:
             return Outcome("input", message=str(e)), None
         except RefSpecError as e:
@@ -131,12 +137,43 @@ class Checks:
             return Outcome("crash", message=f"reference: {type(e).__name__}: {e}"), None
         return Outcome("result", r.verdict, r.triples()), r
 
+    def completions(self, plan: Plan, opt: Outcome, ref: Outcome) -> Failure | None:
+        """The checker accepted a plan that leaves facts unknown: it must hold whatever they
+        are, so the reference must accept it with every value of theirs given (up to
+        `MAX_COMPLETIONS` of them; numbers, and facts an observation left open, are not
+        enumerated)."""
+        import itertools
+
+        pools = []
+        for f in ref.facts:
+            info = self.ref.m.vars[f]
+            if info.type == "number":
+                return None
+            pools.append([False, True] if info.type == "bool" else list(info.values))
+        unread = self.unread  # a completion left open by an observation is no new plan
+        for values in itertools.islice(itertools.product(*pools), MAX_COMPLETIONS):
+            given = dict(zip(ref.facts, values, strict=True))
+            got, _ = self.reference({**plan, "initial_state": {**plan["initial_state"],
+                                                               **given}})
+            self.unread = unread
+            if got.kind == "result" and got.verdict != "accepted":
+                what = ", ".join(f"{k} = {str(v).lower()}" for k, v in given.items())
+                return Failure("differential", f"optimized accepted with {', '.join(ref.facts)} "
+                               f"unknown; reference rejected with {what}", plan,
+                               ("differential", "accepted", "completion",
+                                tuple(sorted({t[:2] for t in got.triples}))),
+                               {"optimized": opt.to_json(), "reference": got.to_json(),
+                                "completion": given})
+        return None
+
     # -------------------------------------------------------------- the checks
 
     def differential(self, plan: Plan
                      ) -> tuple[Failure | None, Outcome, RefResult | None]:
         opt = self.optimized(plan)
         ref, detail = self.reference(plan)
+        if ref.kind == "unknown" and opt.verdict == "accepted":
+            return self.completions(plan, opt, ref), opt, detail
         if not _disagree(opt, ref):
             return None, opt, detail
         return Failure("differential", difference(opt, ref), plan,
@@ -204,6 +241,35 @@ class Checks:
                        f"outcome: {difference(opt, got)}", plan, ("renaming", *fault(opt, got)),
                        {"renamed_plan": renamed, "optimized": opt.to_json(),
                         "renamed": got.to_json()})
+
+
+    def detent(self, plan: Plan, opt: Outcome) -> Failure | None | bool:
+        """A failure, None (the detent angles changed nothing), or False (no step to write
+        as an angle)."""
+        turned = at_detents(plan, self.cd)
+        if turned is None:
+            return False
+        got = self.optimized(turned)
+        if got.signature() == opt.signature():
+            return None
+        return Failure("detent", "writing the positions as their detent angles changes the "
+                       f"outcome: {difference(opt, got)}", plan, ("detent", *fault(opt, got)),
+                       {"turned_plan": turned, "optimized": opt.to_json(),
+                        "turned": got.to_json()})
+
+def at_detents(plan: Plan, cd: CompiledDevice) -> Plan | None:
+    """The plan with every step naming a position of a control with angles written as the
+    rotate by its detent angle (None: no such step)."""
+    from macoplanner.checker.fuzz_gen import angle_forms
+
+    out = copy.deepcopy(plan)
+    changed = False
+    for i, step in enumerate(out["steps"]):
+        forms = angle_forms(cd, step) if isinstance(step, dict) and "action" in step else []
+        if forms:
+            out["steps"][i] = forms[0]
+            changed = True
+    return out if changed else None
 
 
 def _extend(plan: Plan, tail: list[dict[str, Any]]) -> Plan:

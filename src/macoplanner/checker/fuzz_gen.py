@@ -33,6 +33,8 @@ Step = dict[str, Any]
 
 BASE_WAITS = (0.0, 0.5, 1.0, 2.0, 3.0, 5.0, 8.0, 10.0, 15.0, 20.0, 30.0, 60.0, 120.0)
 TIME = "[time]"
+#: A threshold, just below and just above it: a comparison's both sides and its edge.
+BOUNDARY_DELTAS = (0.0, -0.01, 0.01, -1.0, 1.0)
 NO_SUCH = "NO_SUCH"
 
 
@@ -57,6 +59,10 @@ class PlanSpace:
         self.settings = self._settings()
         self.seeds = self._seeds()
         self.invalid_steps, self.invalid_settings = self._invalid()
+        self.emergency = self._emergency()
+        self.positional = [s for s in self.vocabulary if self.angle_forms(s)]
+        self.facts = self._facts()
+        self.timer_values, self.boundary_waits = self._boundaries()
 
     # -------------------------------------------------------------- numbers
 
@@ -108,6 +114,11 @@ class PlanSpace:
             if a.kind == "state":
                 out[a.text] = None
         return list(out)
+
+    def timers(self) -> list[str]:
+        """The number variables counted in time units: what waits advance."""
+        return [n for n, s in self.vars.items()
+                if s.type == "number" and s.unit is not None and _is_time(s.unit)]
 
     def _vocabulary(self) -> list[Step]:
         sym = self.cd.symbols
@@ -247,6 +258,77 @@ class PlanSpace:
                 states.append((s.name, NO_SUCH if s.type == "enum" else 1))
         return steps, states
 
+    # -------------------------------------------------------------- mutation material
+
+    def angle_forms(self, step: Step) -> list[Step]:
+        """See the module function `angle_forms`."""
+        return angle_forms(self.cd, step)
+
+    def _emergency(self) -> list[Step]:
+        """Steps only an emergency permits: those matching an action declared `only when C`,
+        and every step on an emergency-stop control (pressing it, turning it to release)."""
+        out: dict[str, Step] = {}
+        owned = [a.pattern for a in self.device.actions if a.only_when]
+        for step in self.vocabulary:
+            c = self.cd.symbols.controls.get(step.get("target") or "")
+            if step["action"] == "move_to" or c is None:
+                continue
+            if c.kind == "estop" or any(_matches(p, step, c) for p in owned):
+                out[repr(sorted(step.items()))] = step
+        for a in self.device.actions:  # a pattern with its own value (rotate(ESTOP, 45 deg))
+            p = a.pattern
+            if (isinstance(p.target, X.TargetName) and isinstance(p.value, X.Quantity)
+                    and p.primitive == "rotate" and p.target.name in self.cd.symbols.controls):
+                c = self.cd.symbols.controls[p.target.name]
+                if c.kind == "estop" or a.only_when:
+                    step = {"action": "rotate", "target": c.name, "value": p.value.value}
+                    if p.value.unit is not None:
+                        step["unit"] = p.value.unit
+                    out[repr(sorted(step.items()))] = step
+        return list(out.values())
+
+    def _facts(self) -> list[tuple[str, list[Any]]]:
+        """(fact, values) of the facts the safety argument rests on: those declared
+        `= unknown`, and every boolean an action's `requires`, a safety clause (`only when`
+        included), an FSM guard or a rule reads. A mutation flips, sets or leaves them out."""
+        from macoplanner.compiler.semantics.facts import permissive
+
+        names = [s.name for s in self.device.states if s.unknown_default]
+        names += [n for n in permissive(self.device) if n in self.vars and n not in names]
+        out: list[tuple[str, list[Any]]] = []
+        for n in names:
+            info = self.vars[n]
+            values: list[Any] = ([False, True] if info.type == "bool" else list(info.values)
+                                 if info.type == "enum" else list(self.numbers(n)))
+            if values:
+                out.append((n, values))
+        return out
+
+    def _boundaries(self) -> tuple[list[tuple[str, Any]], list[float]]:
+        """Timer values exactly at, just below and just above every threshold the spec
+        compares a time variable with (start values, as quantities), and waits at those
+        thresholds and at every `within N s` bound (waits)."""
+        starts: dict[tuple[str, Any], None] = {}
+        waits: dict[float, None] = {}
+        for var in self.timers():
+            info = self.vars[var]
+            lo, hi = info.range if info.range is not None else (0.0, None)
+            for c in sorted(self.constants.get(var, ())):
+                for d in BOUNDARY_DELTAS:
+                    v = c + d
+                    if lo <= v and (hi is None or v <= hi):
+                        starts[(var, _doc(v, info.unit))] = None
+                    with contextlib.suppress(U.UnitError):
+                        s = U.convert(v, info.unit, "s")
+                        if 0 <= s <= 1e6:
+                            waits[s] = None
+        for r in self.device.rules:
+            if r.within is not None:
+                with contextlib.suppress(U.UnitError):
+                    n = U.convert(r.within.value, r.within.unit or "s", "s")
+                    waits.update((n + d, None) for d in BOUNDARY_DELTAS if n + d >= 0)
+        return list(starts), list(waits)
+
     # -------------------------------------------------------------- seeds
 
     def _seeds(self) -> list[Plan]:
@@ -311,6 +393,48 @@ class PlanSpace:
                 return self._rotate(self.cd.symbols.controls[a.target], a.value)
             step["value"] = a.value
         return step
+
+def angle_forms(cd: CompiledDevice, step: Step) -> list[Step]:
+    """A step that sets a positional control with declared angles to a position by name,
+    written as a rotate by an angle: first the position's own detent angle (the same act:
+    the detent check holds the verdicts equal), then angles inside its detent's tolerance,
+    between it and each neighbour, and just past the rotation range (a violation)."""
+    c = cd.symbols.controls.get(step.get("target") or "")
+    value = step.get("value")
+    if (step["action"] not in ("toggle", "rotate") or c is None or not c.angles
+            or c.angle_range is None or "rotate" not in c.actions
+            or not isinstance(value, str) or step.get("unit") is not None):
+        return []
+    at = dict(c.angles).get(value)
+    if at is None:
+        return []
+    pool = [at] + ([at - c.detent, at + c.detent, at - c.detent / 2, at + c.detent / 2]
+                   if c.detent > 0 else [])
+    pool += [(at + b) / 2 for _, b in c.angles if b != at]
+    pool += [at + c.detent + 0.5, at - c.detent - 0.5]  # just outside this detent
+    pool += [c.angle_range[0] - 1.0, c.angle_range[1] + 1.0]
+    out: list[Step] = []
+    for a in dict.fromkeys(pool):
+        rot: Step = {"action": "rotate", "target": c.name, "value": a}
+        if c.rot_unit is not None:
+            rot["unit"] = c.rot_unit
+        out.append(rot)
+    return out
+
+
+def _matches(p: X.Pattern, step: Step, c: ControlInfo) -> bool:
+    """Whether a vocabulary step on control `c` falls under an action pattern: the same
+    primitive (toggling and rotating to a position are one setting), the target by name, by
+    kind or any, the value by position or any (a numeric value: any rotate of the control)."""
+    setting = {"toggle", "rotate"}
+    if p.primitive != step["action"] and not {p.primitive, step["action"]} <= setting:
+        return False
+    t = p.target
+    if isinstance(t, X.TargetName) and t.name != c.name or \
+            isinstance(t, X.TargetKind) and t.control_kind != c.kind:
+        return False
+    return not isinstance(p.value, X.Ref) or step.get("value") == p.value.name
+
 
 def _doc(v: Any, unit: str | None) -> Any:
     if isinstance(v, float) and unit is not None:

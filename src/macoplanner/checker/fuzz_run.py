@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 
 from macoplanner.checker.fuzz_check import Checks, Failure, Plan
 from macoplanner.checker.fuzz_gen import PlanSpace, Step
-from macoplanner.checker.fuzz_strategies import Case, cases
+from macoplanner.checker.fuzz_strategies import MUTATIONS, Case, cases
 
 if TYPE_CHECKING:
     from hypothesis.strategies import SearchStrategy
@@ -34,7 +34,7 @@ if TYPE_CHECKING:
 #: share one more file (a badly broken verifier fails in many ways, and each shrink costs
 #: hundreds of checks).
 MAX_KEPT = 25
-CHECKS = ("differential", "extension", "minimality", "renaming")
+CHECKS = ("differential", "extension", "minimality", "renaming", "detent")
 
 
 class Found(Exception):
@@ -69,19 +69,23 @@ def explore(strategy: SearchStrategy[Any], examples: int, seed: int,
 
 @dataclass
 class Tally:
-    """What the first pass counts: verdicts, checks run and checks failed."""
+    """What the first pass counts: verdicts, checks run and checks failed, and the plans each
+    mutation changed."""
 
     counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(
         ("plans", "accepted", "rejected", "input", "spec", "unknown"), 0))
     ran: dict[str, int] = field(default_factory=lambda: dict.fromkeys(CHECKS, 0))
     failed: dict[str, int] = field(default_factory=lambda: dict.fromkeys(CHECKS, 0))
+    mutations: dict[str, int] = field(default_factory=lambda: dict.fromkeys(MUTATIONS, 0))
 
 
 def examine(checks: Checks, case: Case, tally: Tally | None = None) -> list[Failure]:
     """Every check on one case; counted in `tally` when given."""
-    plan, tail = case
+    plan, tail, mutated = case
     t = tally or Tally()
     t.counts["plans"] += 1
+    for m in mutated:
+        t.mutations[m] += 1
     found: list[Failure | None] = []
     fail, opt, detail = checks.differential(plan)
     t.ran["differential"] += 1
@@ -95,6 +99,10 @@ def examine(checks: Checks, case: Case, tally: Tally | None = None) -> list[Fail
             if renamed is not False:
                 t.ran["renaming"] += 1
                 found.append(renamed)
+            turned = checks.detent(plan, opt)
+            if turned is not False:
+                t.ran["detent"] += 1
+                found.append(turned)
             if opt.verdict == "rejected":
                 t.ran["extension"] += 1
                 t.ran["minimality"] += 1
@@ -142,7 +150,7 @@ class _Shrinking:
             smaller += [{**plan, "initial_state": {k: v for k, v in plan["initial_state"].items()
                                                    if k != name}}
                         for name in plan["initial_state"]]
-            found = next((g for s in smaller for g in examine(self.checks, (s, self.tail))
+            found = next((g for s in smaller for g in examine(self.checks, (s, self.tail, ()))
                           if self.wanted(g)), None)
             if found is None:
                 return f
@@ -194,4 +202,5 @@ def fuzz_device(device: Device, cd: CompiledDevice, examples: int, seed: int
                                      for x in kept):
             kept.append(k)  # the same minimal plan again: one file is enough
     return {"device": device.name, **tally.counts, "checks": tally.ran,
-            "failed": tally.failed, "failures": sum(tally.failed.values()), "kept": kept}
+            "failed": tally.failed, "failures": sum(tally.failed.values()),
+            "mutations": tally.mutations, "kept": kept}

@@ -4,9 +4,10 @@
 For each device, hypothesis draws N plans (`checker.fuzz_strategies`: the manual's procedures
 from their test and precondition states, then mutations), which are checked by the optimized
 verifier and by the independent reference verifier (`reference`), and the optimized
-verifier's prefix-closure, earliest-step minimality and unit-renaming invariance are checked
-on the way (`fuzz_check`). Every failure is counted and shrunk by hypothesis to a minimal plan
-(`checker.fuzz_run`); each distinct minimal plan (up to `MAX_KEPT` per device and check) is
+verifier's prefix-closure, earliest-step minimality, unit-renaming invariance and detent-angle
+invariance are checked on the way (`fuzz_check`); the report says how many plans each
+mutation (angle forms, emergency-only steps, safety facts, timer boundaries) changed. Every
+failure is counted and shrunk by hypothesis to a minimal plan (`checker.fuzz_run`); each distinct minimal plan (up to `MAX_KEPT` per device and check) is
 written to OUTDIR as `<device>-<n>.plan.json` (a plan `macoplanner check` accepts as input)
 with `<device>-<n>.json` beside it (what differed, and the plan before shrinking). The same
 seed gives the same plans.
@@ -98,6 +99,8 @@ def _human(reports: list[dict[str, Any]], written: list[str]) -> str:
                      + (f"; {r['unknown']} outside the reference: a start value unknown"
                         if r.get("unknown") else "") + ") in "
                      f"{r['seconds']:.1f} s; passed: {checks}")
+        if r.get("mutations"):
+            lines.append("  mutated: " + ", ".join(f"{k} {v}" for k, v in r["mutations"].items()))
         for k in r["kept"]:
             lines.append(f"  FAIL {k['check']}: {k['message']}")
         if r["failures"] > len(r["kept"]):

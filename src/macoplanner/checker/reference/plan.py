@@ -25,7 +25,13 @@ class RefInputError(Exception):
 
 class Unknown(Exception):
     """The start state has a value the document leaves unknown: outside this reading, which
-    knows no unknown values (the fuzz report counts such plans apart, never as agreement)."""
+    knows no unknown values (the fuzz report counts such plans apart, never as agreement).
+    `facts`: the facts declared without a default that the document left out (each value
+    they may take is a state this reading can judge); empty where an observation is why."""
+
+    def __init__(self, message: str, facts: tuple[str, ...] = ()) -> None:
+        super().__init__(message)
+        self.facts = facts
 
 
 def read_plan(m: Model, plan: Plan | dict[str, Any], parse: Parse
@@ -59,29 +65,63 @@ def read_plan(m: Model, plan: Plan | dict[str, Any], parse: Parse
     _observe(m, x, given, seen)
     loose = sorted(n for n, v in x.items() if v is None)
     if loose:  # a fact declared `= unknown` that neither the plan nor an LED gave
-        raise Unknown(f"{', '.join(loose)} declared without a default and not given")
+        raise Unknown(f"{', '.join(loose)} declared without a default and not given",
+                      tuple(loose))
     return x, [_act(m, s, parse) for s in doc.steps]
 
 
 def _observe(m: Model, x: State, given: set[str], seen: list[tuple[str, bool]]) -> None:
     """Observed LEDs (docs/checker.md, "Abs()"): each fixes the variables its `lit` condition
     pins down that the document did not give; then each must agree with the state. One that
-    does not, over a variable nobody gave, leaves that variable unknown — which this reading,
-    having no unknowns, does not follow (`Unknown`); over given values only, it is bad input."""
+    does not, while the values given leave its condition open, leaves the variables nobody
+    gave unknown — which this reading, having no unknowns, does not follow (`Unknown`); one
+    that the values given refute on their own is a document contradicting itself: bad input.
+    A condition over a fact nobody gave is no disagreement (the fact stays unknown)."""
     for led, lit in seen:
         for var, value in pinned(m, m.controls[led].lit, lit):
             if var not in given:
                 x[var] = value
+    only_given: State = {k: (v if k in given else None) for k, v in x.items()}
     for led, lit in seen:
         cond = m.controls[led].lit
-        if m.holds(cond, x) == lit:
+        assert cond is not None
+        if holds3(m, cond, x) in (None, lit):
             continue
-        loose = sorted(v for v in reads(m, cond) if v not in given)
-        if loose:
+        if holds3(m, cond, only_given) is None:
+            loose = sorted(v for v in reads(m, cond) if v not in given)
             raise Unknown(f"{led} observed {'lit' if lit else 'dark'} leaves "
                           f"{', '.join(loose)} unknown")
         raise RefInputError(f"initial state: {led} is observed {'lit' if lit else 'dark'}, "
                             "but the values given say otherwise")
+
+
+def holds3(m: Model, e: X.Expr, x: State) -> bool | None:
+    """Kleene's three-valued truth of a start-state condition where a value may be missing
+    (None): a connective whose known operands decide it is decided, any other reading of a
+    missing value is None."""
+    if isinstance(e, X.Not):
+        v = holds3(m, e.arg, x)
+        return None if v is None else not v
+    if isinstance(e, X.Implies):
+        left, right = holds3(m, e.left, x), holds3(m, e.right, x)
+        if left is False or right is True:
+            return True
+        return None if left is None or right is None else False
+    if isinstance(e, X.And | X.Or):
+        decisive = isinstance(e, X.Or)
+        out: bool | None = not decisive
+        for a in e.args:
+            v = holds3(m, a, x)
+            if v is decisive:
+                return decisive
+            if v is None:
+                out = None
+        return out
+    if isinstance(e, X.Ref) and e.name in m.modes:
+        return holds3(m, m.modes[e.name], x)
+    if any(x.get(v) is None for v in reads(m, e)):
+        return None
+    return m.holds(e, x)
 
 
 def pinned(m: Model, e: X.Expr | None, holds: bool) -> list[tuple[str, Value]]:
