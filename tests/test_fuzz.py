@@ -397,3 +397,118 @@ def test_optimized_turns_a_unitless_rotation(tmp_path: Path) -> None:
     assert res.accepted and dial is not None and res.rollout.final[dial] == "HIGH"
     res = run_compiled(cd, BETWEEN_PLAN)
     assert {(f.kind, f.rule, f.step) for f in res.findings} == {("parameter", "detent:DIAL", 1)}
+
+
+# ------------------------------------------------------------------ the soundness classes
+
+
+def test_the_reference_refuses_an_observation_the_given_values_contradict() -> None:
+    """LED_AC_OK is lit when battery == ON & engine == RUNNING & voltage_ok: seen lit with
+    the battery given OFF, the document contradicts itself whatever the engine is. The
+    checker refuses it (E105), and so does the reference, independently: the plan is
+    compared, not set aside as outside the reference."""
+    c = checks("generator")
+    confirmed = {"compartment_ok": True, "estop_cause_corrected": True}
+    contradicted = {"LED_AC_OK": "ON", "battery": "OFF", **confirmed}
+    open_ = {"LED_ON": "ON", **confirmed}  # lit needs a running engine: unknown, not refuted
+    outcomes = {}
+    for name, state in (("contradicted", contradicted), ("open", open_)):
+        plan = {"device": "generator", "initial_state": state, "steps": []}
+        before = c.unread
+        ref, _ = c.reference(plan)
+        outcomes[name] = (c.optimized(plan).kind, ref.kind, c.unread - before)
+        assert c.differential(plan)[0] is None
+    assert outcomes == {"contradicted": ("input", "input", 0), "open": ("result", "unknown", 1)}
+
+
+def test_both_refuse_a_bound_control_and_its_variable_given_apart() -> None:
+    c = checks("generator")
+    plan = {"device": "generator", "initial_state": {"LOAD_SWITCH": "ON", "load": "OFF"},
+            "steps": []}
+    assert (c.optimized(plan).kind, c.reference(plan)[0].kind) == ("input", "input")
+
+
+def test_an_accepted_plan_with_unknown_facts_must_hold_for_every_value_of_them(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Planted: the checker accepts a plan that presses ESTOP with compartment_ok left
+    unknown. The reference cannot read the plan as given, but judges it with each value of
+    the fact; one of them rejects it (press(ESTOP) is for emergencies only): a failure."""
+    from macoplanner.checker.fuzz_check import Outcome
+
+    c = Checks(device("generator"), compile_device(device("generator")))
+    monkeypatch.setattr(c, "optimized", lambda _p: Outcome("result", "accepted"))
+    plan = {"device": "generator", "initial_state": {"estop_cause_corrected": True},
+            "steps": [{"action": "press", "target": "ESTOP"}]}
+    fail, _, _ = c.differential(plan)
+    assert fail is not None and "reference rejected with compartment_ok" in fail.message
+    empty = {"device": "generator", "initial_state": {"estop_cause_corrected": True},
+             "steps": []}
+    assert c.differential(empty)[0] is None  # accepted whatever the compartment is
+
+
+def _fuzz_messages(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
+    rc = main(["fuzz", "--specs", str(SHIPPED), *argv])
+    return rc, capsys.readouterr().out
+
+
+def _found(name: str, examples: int) -> list[str]:
+    """The differential failures fuzz's first pass meets on `examples` plans (no shrinking:
+    finding a planted bug within the budget is what is tested here)."""
+    from macoplanner.checker.fuzz_run import examine
+    from macoplanner.checker.fuzz_strategies import cases
+
+    c = Checks(device(name), compile_device(device(name)))
+    out: list[str] = []
+    explore(cases(space(name)), examples, hypothesis_seed(0, name),
+            lambda case: out.extend(f.message for f in examine(c, case)
+                                    if f.check == "differential"))
+    return out
+
+
+def test_a_reference_that_ignores_detents_is_found(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Planted: the reference lands every angle on the nearest position. The angle mutation
+    turns the motor drive's selectors between their detents: fuzz must notice."""
+    from macoplanner.checker.reference.model import Model
+
+    def nearest(self: Model, c: M.Control, angle: float) -> tuple[str | None, str | None]:
+        assert c.angles is not None
+        return min(c.angles.pairs, key=lambda p: abs(p[1] - angle))[0], None
+
+    monkeypatch.setattr(Model, "pointer", nearest)
+    found = _found("motor_drive", 100)
+    assert any("only the optimized verifier reports parameter detent:" in m
+               or "only the optimized verifier reports parameter rotation:" in m
+               for m in found), found
+
+
+def test_a_reference_that_ignores_only_when_is_found(monkeypatch: pytest.MonkeyPatch
+                                                     ) -> None:
+    """Planted: the reference skips the safety clauses `only when` derives. The emergency
+    mutation presses the generator's ESTOP outside an emergency: fuzz must notice."""
+    from macoplanner.checker.reference.verifier import ReferenceVerifier
+
+    check = ReferenceVerifier.check_safety
+
+    def blind(self: ReferenceVerifier, *a: Any) -> None:
+        kept = self.device
+        self.device = kept.model_copy(update={"safety": tuple(
+            k for k in kept.safety if not k.name.endswith("_only_when"))})
+        try:
+            check(self, *a)
+        finally:
+            self.device = kept
+
+    monkeypatch.setattr(ReferenceVerifier, "check_safety", blind)
+    found = _found("generator", 100)
+    assert any("only the optimized verifier reports safety press_ESTOP" in m
+               for m in found), found
+
+
+def test_the_report_counts_each_mutation(capsys: pytest.CaptureFixture[str],
+                                         tmp_path: Path) -> None:
+    rc, text = _fuzz_messages(["--device", "laser", "--examples", "60", "--format", "json",
+                               "-o", str(tmp_path)], capsys)
+    (rep,) = json.loads(text)["devices"]
+    assert rc == 0 and set(rep["mutations"]) == {"angle", "emergency", "fact", "timer"}
+    assert all(0 < n <= 60 for n in rep["mutations"].values()), rep["mutations"]
+    assert rep["checks"]["detent"] > 0 and rep["failed"]["detent"] == 0

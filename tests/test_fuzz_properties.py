@@ -6,6 +6,8 @@
   violations survive appended steps;
 * the same on random well-formed devices (`strategies.devices`), which reach corners the
   shipped specs do not (a fixed number of devices: `FUZZ_RANDOM_DEVICES`, default 1000);
+* each mutation operator of `fuzz_strategies.mutate` does to a shipped device's seeds what
+  it claims (angle forms, emergency-only steps, safety facts, timer boundaries);
 * the reference's earliest violation (and whether it is doomed) agrees with the LTLf engine's
   DFA on random formulas and traces (past operators included).
 
@@ -36,7 +38,7 @@ RANDOM_DEVICES = int(os.environ.get("FUZZ_RANDOM_DEVICES", "1000"))
 def test_reference_and_optimized_verifier_agree(case: tuple[str, Any]) -> None:
     """Same outcome from both verifiers; a rejected plan's prefix-closed violations are
     still reported, at the same steps, once steps are appended."""
-    name, (plan, tail) = case
+    name, (plan, tail, _) = case
     c = checks(name)
     failure, opt, detail = c.differential(plan)
     assert failure is None, failure.message
@@ -81,3 +83,107 @@ def test_verifiers_agree_on_random_devices(data: st.DataObject) -> None:
     for plan in cases:
         failure, _, _ = c.differential(plan)
         assert failure is None, (plan, failure.message)
+
+
+_SEEDED = st.sampled_from(DEVICES).flatmap(
+    lambda n: st.tuples(st.just(n), st.integers(0, len(space(n).seeds) - 1)))
+_ARGS = st.tuples(*[st.integers(0, 2**16 - 1)] * 3)
+
+
+def _mutated(name: str, seed: int, kind: str, args: tuple[int, int, int]
+             ) -> tuple[Any, dict[str, Any], dict[str, Any], bool]:
+    import copy
+
+    from macoplanner.checker.fuzz_strategies import mutate
+
+    g = space(name)
+    before = copy.deepcopy(g.seeds[seed])
+    after = copy.deepcopy(before)
+    return g, before, after, mutate(g, after, kind, *args)
+
+
+@given(_SEEDED, _ARGS)
+def test_the_angle_mutation_turns_positions_into_angles(seeded: tuple[str, int],
+                                                        args: tuple[int, int, int]) -> None:
+    """Every position step (or one, or one inserted) becomes a rotate by a number; form 0 is
+    the position's own detent angle, which lands on the position the step named."""
+    name, seed = seeded
+    g, before, after, changed = _mutated(name, seed, "angle", args)
+    assert changed and g.positional
+    named = [s for s in before["steps"] if g.angle_forms(s)]
+    turned = [(i, s) for i, s in enumerate(after["steps"])
+              if s["action"] == "rotate" and isinstance(s["value"], float)
+              and g.cd.symbols.controls[s["target"]].angles]
+    assert turned
+    assert len(after["steps"]) == len(before["steps"]) + (0 if named else 1)
+    if args[1] == 0 and args[0] % 2 == 0 and named:  # every one at its detent
+        for (i, s), old in zip(turned, named, strict=True):
+            c = g.cd.symbols.controls[s["target"]]
+            assert c.position_at(s["value"]) == old["value"], (i, s, old)
+
+
+@given(_SEEDED, _ARGS)
+def test_the_emergency_mutation_inserts_an_emergency_only_step(
+        seeded: tuple[str, int], args: tuple[int, int, int]) -> None:
+    name, seed = seeded
+    g, before, after, changed = _mutated(name, seed, "emergency", args)
+    assert changed  # every shipped device has an emergency stop
+    at = args[1] % (len(before["steps"]) + 1)
+    assert after["steps"][at] == g.emergency[args[0] % len(g.emergency)]
+    assert after["steps"][:at] + after["steps"][at + 1:] == before["steps"]
+
+
+def test_emergency_steps_cover_only_when_and_the_estop() -> None:
+    """The generator's ESTOP press is declared `only when emergency`; the engine's ESTOP is
+    released by a 45-degree twist, an action of its own."""
+    assert {"action": "press", "target": "ESTOP"} in space("generator").emergency
+    assert {"action": "rotate", "target": "ESTOP", "value": 45.0, "unit": "deg"} in \
+        space("engine").emergency
+
+
+@given(_SEEDED, _ARGS)
+def test_the_fact_mutation_flips_sets_or_leaves_out_a_safety_fact(
+        seeded: tuple[str, int], args: tuple[int, int, int]) -> None:
+    name, seed = seeded
+    g, before, after, changed = _mutated(name, seed, "fact", args)
+    fact, values = g.facts[args[0] % len(g.facts)]
+    was, now = before["initial_state"].get(fact), after["initial_state"].get(fact)
+    others = {k: v for k, v in after["initial_state"].items() if k != fact}
+    assert others == {k: v for k, v in before["initial_state"].items() if k != fact}
+    how = args[1] % 3
+    if how == 2:
+        assert fact not in after["initial_state"]
+    else:
+        assert now in values
+        if how == 0 and was in values:
+            assert now != was  # flipped
+    assert changed == (was != now or (fact in before["initial_state"])
+                       != (fact in after["initial_state"]))
+
+
+def test_facts_are_the_unknown_ones_and_the_booleans_safety_reads() -> None:
+    names = {n for n, _ in space("generator").facts}
+    assert {"compartment_ok", "estop_cause_corrected", "emergency"} <= names
+    assert dict(space("laser").facts)["eyewear_worn"] == [False, True]
+
+
+@given(_SEEDED, _ARGS)
+def test_the_timer_mutation_lands_on_a_threshold(seeded: tuple[str, int],
+                                                 args: tuple[int, int, int]) -> None:
+    """A timer's start value, or a wait, exactly at or just off a threshold the spec compares
+    a time variable with (or a `within` bound)."""
+    name, seed = seeded
+    g, before, after, changed = _mutated(name, seed, "timer", args)
+    assert changed or not g.boundary_waits
+    starts = set(g.timer_values)
+    new_state = set(after["initial_state"].items()) - set(before["initial_state"].items())
+    waits = [s["seconds"] for s in after["steps"] if s["action"] == "wait"]
+    assert new_state <= starts
+    assert new_state or any(w in g.boundary_waits for w in waits) or not changed
+
+
+def test_timer_boundaries_include_the_manuals_thresholds() -> None:
+    """The engine rests 30 s between crank attempts and times a `within 300 s` stop."""
+    g = space("engine")
+    assert {30.0, 29.99, 30.01, 300.0, 299.99, 300.01} <= set(g.boundary_waits)
+    assert any(v == "30 s" for _, v in g.timer_values)

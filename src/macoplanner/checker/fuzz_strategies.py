@@ -115,7 +115,7 @@ def mutate(space: PlanSpace, plan: Plan, kind: str, a: int, b: int, c: int) -> b
         if not at and space.positional:  # none to rewrite: one inserted, as an angle
             steps.insert(a % (len(steps) + 1), dict(_at(space.positional, c)))
             at = [a % len(steps)]
-        for i in at if a % 2 == 0 else at[a // 2 % len(at):][:1]:
+        for i in at if a % 2 == 0 or not at else at[a // 2 % len(at):][:1]:
             steps[i] = dict(_at(space.angle_forms(steps[i]), b))
     elif kind == "emergency" and space.emergency:
         steps.insert(b % (len(steps) + 1), dict(_at(space.emergency, a)))
