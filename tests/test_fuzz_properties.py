@@ -174,12 +174,14 @@ def test_the_timer_mutation_lands_on_a_threshold(seeded: tuple[str, int],
     a time variable with (or a `within` bound)."""
     name, seed = seeded
     g, before, after, changed = _mutated(name, seed, "timer", args)
-    assert changed or not g.boundary_waits
-    starts = set(g.timer_values)
-    new_state = set(after["initial_state"].items()) - set(before["initial_state"].items())
-    waits = [s["seconds"] for s in after["steps"] if s["action"] == "wait"]
-    assert new_state <= starts
-    assert new_state or any(w in g.boundary_waits for w in waits) or not changed
+    a, b, c = args
+    if b % 3 == 0 and g.timer_values:
+        var, value = g.timer_values[c % len(g.timer_values)]
+        assert after["initial_state"][var] == value
+    else:
+        wait = {"action": "wait", "seconds": g.boundary_waits[c % len(g.boundary_waits)]}
+        assert wait in after["steps"]
+    assert changed == (after != before)
 
 
 def test_timer_boundaries_include_the_manuals_thresholds() -> None:

@@ -273,14 +273,14 @@ class PlanSpace:
             c = self.cd.symbols.controls.get(step.get("target") or "")
             if step["action"] == "move_to" or c is None:
                 continue
-            if c.kind == "estop" or any(_matches(p, step, c) for p in owned):
+            if K.of(c.kind).emergency or any(_matches(p, step, c) for p in owned):
                 out[repr(sorted(step.items()))] = step
         for a in self.device.actions:  # a pattern with its own value (rotate(ESTOP, 45 deg))
             p = a.pattern
             if (isinstance(p.target, X.TargetName) and isinstance(p.value, X.Quantity)
                     and p.primitive == "rotate" and p.target.name in self.cd.symbols.controls):
                 c = self.cd.symbols.controls[p.target.name]
-                if c.kind == "estop" or a.only_when:
+                if K.of(c.kind).emergency or a.only_when:
                     step = {"action": "rotate", "target": c.name, "value": p.value.value}
                     if p.value.unit is not None:
                         step["unit"] = p.value.unit

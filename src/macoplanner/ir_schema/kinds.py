@@ -43,6 +43,8 @@ class ControlKind:
     # Turned to one of many values (a dial): an instruction naming it asks retrieval for the
     # allowed range, unit and tolerance even without a declared range.
     dial: bool
+    # An emergency stop: operating it is for emergencies (fuzz inserts its steps anywhere).
+    emergency: bool = False
 
     @property
     def passive(self) -> bool:
@@ -54,8 +56,9 @@ class ControlKind:
 def _row(name: str, noun: str, plural: str, actions: tuple[Operation, ...] = (), *,
          setting: Literal["positions", "number"] | None = None, ranged: bool = False,
          lamp: bool = False, shows: Literal["required", "allowed"] | None = None,
-         dial: bool = False) -> ControlKind:
-    return ControlKind(name, noun, plural, frozenset(actions), setting, ranged, lamp, shows, dial)
+         dial: bool = False, emergency: bool = False) -> ControlKind:
+    return ControlKind(name, noun, plural, frozenset(actions), setting, ranged, lamp, shows, dial,
+                       emergency)
 
 
 _ROWS = (
@@ -67,7 +70,7 @@ _ROWS = (
          setting="positions"),
     _row("knob", "knob", "knobs", ("rotate",), setting="number", ranged=True, dial=True),
     _row("led", "LED", "LEDs", lamp=True),
-    _row("estop", "e-stop", "e-stops", ("press",)),
+    _row("estop", "e-stop", "e-stops", ("press",), emergency=True),
     _row("display", "display", "displays", ranged=True, shows="required"),
     _row("sensor", "sensor", "sensors", ranged=True, shows="allowed"),
 )
