@@ -142,3 +142,16 @@ def test_the_shipped_positional_controls_give_their_angles() -> None:
             if c.positions and c.kind in ("selector", "switch", "keyswitch"):
                 assert c.angles is not None, f"{name}.{c.name}"
                 assert c.angles.provenance is not None and c.angles.provenance.quote
+
+
+@pytest.mark.parametrize(("angle", "fault"), [
+    (45.0000000001, None), (44.9999999999, None), (1e-10, None),
+    (45.00001, "rotation:DIRECTION"), (0.00001, "detent:DIRECTION"),
+])
+def test_both_verifiers_read_a_detent_edge_alike(angle: float, fault: str | None) -> None:
+    """A rounding-sized offset still lands on its detent, a measurable one does not."""
+    steps = [step("rotate", "DIRECTION", angle, unit="deg")]
+    opt, ref = _shipped(steps, {"power": "ON", "guard_fitted": True, "enclosure_closed": True,
+                                "direction": "OFF", "dir_off_s": 5})
+    assert opt == ref
+    assert {r for kind, r, _ in opt if kind == "parameter"} == ({fault} if fault else set())

@@ -146,8 +146,8 @@ class Model:
         between two detents."""
         a = c.angles
         assert a is not None
-        for name, at in a.pairs:
-            if abs(angle - at) <= a.tolerance or close(abs(angle - at), a.tolerance):
+        for name, at in a.pairs:  # "exactly" means to 1e-9 of the unit (of the angle, if larger)
+            if abs(angle - at) <= a.tolerance + 1e-9 * max(1.0, abs(at)):
                 return name, None
         g = c.geometry
         if g.rotation is not None:
@@ -155,7 +155,8 @@ class Model:
         else:
             lo = min(a.angles) - a.tolerance
             hi = max(a.angles) + a.tolerance
-        inside = (lo <= angle <= hi) or close(angle, lo) or close(angle, hi)
+        eps = 1e-9 * max(1.0, abs(lo), abs(hi))
+        inside = lo - eps <= angle <= hi + eps
         return None, f"{'detent' if inside else 'rotation'}:{c.name}"
 
     def limits(self, var: str) -> list[tuple[str, float, float]]:
