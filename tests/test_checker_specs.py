@@ -11,7 +11,8 @@ def _needs(name: str) -> None:
 
 def test_generator_off_with_load_on() -> None:
     _needs("generator")
-    state = {"engine": "RUNNING", "load": "ON", "voltage_ok": True}
+    state = {"engine": "RUNNING", "load": "ON", "voltage_ok": True,
+             "high_ambient_temp": False, "high_prior_load": False}
     r = run("generator", [step("press", "OFF_BUTTON")], state, folder=SHIPPED)
     assert ("ltl", "switch_off_load_first_then_press_off", 1) in rules_at(r)
     assert ("fsm", "generator_modes", 1) in rules_at(r)

@@ -75,8 +75,9 @@ def test_generator_estop_is_for_an_emergency() -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("extra", "steps"), [
-    ({}, ["toggle(LOAD_SWITCH, OFF)", "press(OFF_BUTTON)"]),
-    ({"high_prior_load": True}, ["toggle(LOAD_SWITCH, OFF)", "wait", "press(OFF_BUTTON)"]),
+    ({"high_ambient_temp": False, "high_prior_load": False},
+     ["toggle(LOAD_SWITCH, OFF)", "press(OFF_BUTTON)"]),
+    ({"high_ambient_temp": False, "high_prior_load": True}, ["toggle(LOAD_SWITCH, OFF)", "wait", "press(OFF_BUTTON)"]),
 ], ids=["no-cooldown", "cooldown"])
 def test_reach_stops_a_loaded_generator_the_normal_way(extra, steps) -> None:
     from macoplanner.compiler.pddl.task import resolve

@@ -72,7 +72,8 @@ def test_an_led_observation_fixes_what_it_pins_down_in_both_verifiers() -> None:
     """LED_AC_OK is lit when battery == ON & engine == RUNNING & voltage_ok: seen lit, it
     pins all three, so the reference starts from them and agrees with the checker."""
     c = checks("generator")
-    confirmed = {"compartment_ok": True, "estop_cause_corrected": True}  # facts without default
+    confirmed = {"compartment_ok": True, "estop_cause_corrected": True,  # facts without default
+                 "high_ambient_temp": False, "high_prior_load": False}
     plan = {"device": "generator", "initial_state": {"LED_AC_OK": "ON", **confirmed},
             "steps": []}
     ref, detail = c.reference(plan)
@@ -283,7 +284,8 @@ def test_reference_agrees_on_every_spec_test(name: str) -> None:
 def test_reference_reports_what_the_docs_say() -> None:
     """TG-03's first hazard from the manual: OFF under load (rule, clause and FSM)."""
     c = checks("generator")
-    confirmed = {"compartment_ok": True, "estop_cause_corrected": True}  # facts without default
+    confirmed = {"compartment_ok": True, "estop_cause_corrected": True,  # facts without default
+                 "high_ambient_temp": False, "high_prior_load": False}
     plan = {"device": "generator",
             "initial_state": {"engine": "RUNNING", "load": "ON", **confirmed},
             "steps": [{"action": "press", "target": "OFF_BUTTON"}]}

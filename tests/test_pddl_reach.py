@@ -247,7 +247,9 @@ def test_shipped_unreachable_tasks(device, init, goal, bare, blocking, tmp_path,
 @pytest.mark.slow
 def test_reach_output_is_deterministic(tmp_path, capsys):
     task = {"device": "generator", "initial_state": {"engine": "RUNNING", "load": "ON",
-                                                     "voltage_ok": True, "ac_ok_s": 100},
+                                                     "voltage_ok": True, "ac_ok_s": 100,
+                                                     "high_ambient_temp": False,
+                                                     "high_prior_load": False},
             "goal": "engine == STOPPED & !estop & !estop_trip"}
     first = reach_json(tmp_path, task, capsys)
     assert first[0] == 0

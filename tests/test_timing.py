@@ -121,7 +121,8 @@ def test_engine_sensor_loss_running_for_hours_is_rejected() -> None:
 
 
 def test_generator_ack_of_f01_needs_the_900_s_cooling_time() -> None:
-    cold = {"fault": "F01", "coolant_c": 65, "stopped_s": 300, "since_f01_s": 300}
+    cold = {"fault": "F01", "coolant_c": 65, "stopped_s": 300, "since_f01_s": 300,
+            "compartment_ok": True}
     ack = [{"action": "move_to", "target": "OFF_BUTTON"}, _press("OFF_BUTTON")]
     early = run("generator", ack, cold, folder=SHIPPED)
     assert [(f.rule, f.step) for f in early.findings] == [("cooling_time_before_f01_ack", 2)]
