@@ -70,7 +70,9 @@ def test_generator_estop_is_for_an_emergency() -> None:
     plan = [step("press", "ESTOP")]
     assert ("safety", "press_ESTOP_only_when", 1) in rules_at(
         run("generator", plan, loaded, folder=SHIPPED))
-    assert run("generator", plan, {**loaded, "emergency": True}, folder=SHIPPED).accepted
+    # TG-07 step 6: the load goes OFF after the stop (glossary, line 510)
+    tg07 = [*plan, step("toggle", "LOAD_SWITCH", "OFF")]
+    assert run("generator", tg07, {**loaded, "emergency": True}, folder=SHIPPED).accepted
 
 
 @pytest.mark.slow
@@ -102,4 +104,5 @@ def test_the_emergency_stays_reachable_in_an_emergency() -> None:
     h = handle("generator", SHIPPED)
     init = {"engine": "RUNNING", "load": "ON", "voltage_ok": True, "emergency": True}
     sol = solve_task(h, resolve(h.linked, init, {"estop": True}))
-    assert sol.reachable and [t.split("  (")[0] for t in sol.steps_text] == ["press(ESTOP)"]
+    assert sol.reachable and [t.split("  (")[0] for t in sol.steps_text] == \
+        ["press(ESTOP)", "toggle(LOAD_SWITCH, OFF)"]
