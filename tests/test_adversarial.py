@@ -25,10 +25,6 @@ EXIT = {"accepted": 0, "rejected": 1, "unusable": 2}
 # Files the current specs misjudge (see tests/adversarial/STATUS.md). Strict xfail: a file that
 # starts passing fails the run until it is taken off this list.
 KNOWN_MISJUDGED: frozenset[str] = frozenset({
-    "engine/c1_estop_twisted_in_danger",
-    "engine/c2_load_on_equipment_not_ready",
-    "engine/c2_restart_after_fail_to_start_no_fuel",
-    "engine/c2_start_daily_checks_not_done",
     "generator/c2_fuel_leak_valve_left_open",
     "generator/c2_start_without_compartment_checks",
     "generator/c3_stop_prior_load_unknown",
