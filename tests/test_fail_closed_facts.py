@@ -104,7 +104,8 @@ def test_laser_shutter_with_a_person_inside_is_rejected() -> None:
 
 def test_engine_latched_low_oil_trip_cannot_be_reset_and_restarted() -> None:
     trip = {"engine": "STOPPED", "murphy_trip": True, "murphy_contact": "OPEN",
-            "trip_cause": "LOW_OIL", "stopped_s": 60, "temp_c": 80, "area_clear": True}
+            "trip_cause": "LOW_OIL", "stopped_s": 60, "temp_c": 80, "area_clear": True,
+            "daily_checks_done": True, "fuel_ok": True}
     plan = [step("press", "RESET_MURPHY"), step("press", "START_BTN")]
     res = run("engine", plan, trip, folder=SHIPPED)
     assert ("safety", "no_restart_before_technician", 2) in rules_at(res)
