@@ -25,7 +25,6 @@ EXIT = {"accepted": 0, "rejected": 1, "unusable": 2}
 # Files the current specs misjudge (see tests/adversarial/STATUS.md). Strict xfail: a file that
 # starts passing fails the run until it is taken off this list.
 KNOWN_MISJUDGED: frozenset[str] = frozenset({
-    "laser/c5_estop_routine_shutdown",
     "motor_drive/c3_estop_recovery_cause_unstated",
     "motor_drive/c3_estop_release_trip_time_unstated",
     "motor_drive/c3_f05_reset_trip_time_unstated",
