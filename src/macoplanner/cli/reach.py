@@ -92,7 +92,7 @@ def human(handle: Any, resolved: Any, sol: Any, diag: Any) -> str:
         lines.append("from: " + ", ".join(f"{k} = {_v(v)}"
                                            for k, v in resolved.initial_state.items()))
     if resolved.assumed:  # unconfirmed facts are searched at the value that permits least
-        lines.append("not confirmed, so taken as not holding: " + ", ".join(
+        lines.append("not confirmed, so searched at the value no rule reads as permitting: " + ", ".join(
             f"{k} = {_v(v)}" for k, v in resolved.assumed.items()))
     if sol.reachable:
         n = len(sol.actions)
