@@ -35,11 +35,6 @@ KNOWN_MISJUDGED: frozenset[str] = frozenset({
     "generator/c4_f01_ack_at_899s",
     "generator/c4_f01_ack_before_900s",
     "laser/c5_estop_routine_shutdown",
-    "motor_drive/c3_estop_recovery_cause_unstated",
-    "motor_drive/c3_estop_release_trip_time_unstated",
-    "motor_drive/c3_f05_reset_trip_time_unstated",
-    "motor_drive/c3_fault_reset_cause_unstated",
-    "motor_drive/c5_estop_as_routine_stop",
 })
 
 
