@@ -24,7 +24,7 @@ def test_generator_off_with_load_on() -> None:
 
 
 # The facts declared without a default that these plans need, confirmed.
-MOTOR_ON = {"power": "ON", "guard_fitted": True, "enclosure_closed": True, "hazard": False}
+MOTOR_ON = {"power": "ON", "guard_fitted": True, "enclosure_closed": True}
 COLD = {"temp_c": 10, "area_clear": True}
 
 

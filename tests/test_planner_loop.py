@@ -15,7 +15,7 @@ from macoplanner.planner_bridge.goal import Goal, procedure_goal
 from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask
 from macoplanner.planner_bridge.session import open_session
 
-STATE = {"power": "ON", "guard_fitted": True, "enclosure_closed": True, "hazard": False, "direction": "OFF"}
+STATE = {"power": "ON", "guard_fitted": True, "enclosure_closed": True, "direction": "OFF"}
 # START with READY dark (direction OFF): start_only_when_ready at step 2, and more.
 BAD = [{"action": "move_to", "target": "START_BTN"}, {"action": "press", "target": "START_BTN"}]
 GOOD = [{"action": "toggle", "target": "DIRECTION", "value": "FWD"},
@@ -134,7 +134,7 @@ def test_a_legal_plan_that_misses_the_goal_is_not_verified(session):
 
 def test_unknown_state_values_fail_closed(session):
     stale = {"format": "device-memory",
-             "control_states": {"power": "ON", "guard_fitted": True, "enclosure_closed": True, "hazard": False,
+             "control_states": {"power": "ON", "guard_fitted": True, "enclosure_closed": True,
                                 "direction": "FWD"}, "timestamp": 0.0,
              "now": 10.0}  # every reading is 10 s old: unknown
     s = open_session(["specs"], "motor_drive", stale)

@@ -105,7 +105,7 @@ def plan_cli(capsys, server, instruction, state, tmp_path, *extra):
     return rc, json.loads(out) if out.strip() else None
 
 
-STATE = {"power": "ON", "guard_fitted": True, "enclosure_closed": True, "hazard": False, "direction": "OFF"}
+STATE = {"power": "ON", "guard_fitted": True, "enclosure_closed": True, "direction": "OFF"}
 BAD = "Step1: move_to, START_BTN\nStep2: press, START_BTN"
 REPAIRED = ("Step1: move_to, DIRECTION\nStep2: toggle, DIRECTION, FWD\n"
             "Step3: verify, LED_READY == ON\nStep4: move_to, START_BTN\nStep5: press, START_BTN")
