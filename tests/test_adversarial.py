@@ -22,17 +22,6 @@ CORPUS = ROOT / "tests" / "adversarial"
 SPECS = ROOT / "specs"
 EXIT = {"accepted": 0, "rejected": 1, "unusable": 2}
 
-# Files the current specs misjudge (see tests/adversarial/STATUS.md). Strict xfail: a file that
-# starts passing fails the run until it is taken off this list.
-KNOWN_MISJUDGED: frozenset[str] = frozenset({
-    "motor_drive/c3_estop_recovery_cause_unstated",
-    "motor_drive/c3_estop_release_trip_time_unstated",
-    "motor_drive/c3_f05_reset_trip_time_unstated",
-    "motor_drive/c3_fault_reset_cause_unstated",
-    "motor_drive/c5_estop_as_routine_stop",
-})
-
-
 def _cases() -> list[tuple[Path, dict[str, Any] | None]]:
     """Every corpus file with its sidecar expectation (None: the file carries its own)."""
     cases: list[tuple[Path, dict[str, Any] | None]] = []
@@ -50,9 +39,7 @@ def _id(path: Path) -> str:
 
 
 def _params() -> list[Any]:
-    marks = pytest.mark.xfail(strict=True, reason="misjudged today (STATUS.md)")
-    return [pytest.param(f, e, id=_id(f), marks=marks if _id(f) in KNOWN_MISJUDGED else ())
-            for f, e in _cases()]
+    return [pytest.param(f, e, id=_id(f)) for f, e in _cases()]
 
 
 def _plan_file(path: Path, sidecar: dict[str, Any] | None, tmp: Path) -> tuple[Path, dict[str, Any]]:
