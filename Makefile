@@ -36,7 +36,7 @@ setup-llm: setup
 	CMAKE_ARGS="$(LLAMA_CMAKE_ARGS)" $(BIN)/python -m pip install -q -e '.[llm-server]'
 
 demo: setup
-	$(BIN)/macoplanner lint --summary specs/
+	$(BIN)/macoplanner lint --summary --audit specs/
 	$(BIN)/macoplanner fmt --check specs/
 	$(BIN)/macoplanner test specs/ --coverage-threshold 100 | tail -n 3
 	$(BIN)/macoplanner check examples/generator_stop.json --specs specs/

@@ -23,8 +23,10 @@ from macoplanner.compiler.semantics.plans import InputError, normalize_one
 from macoplanner.grammar.loader import load_spec
 from macoplanner.grammar.parser import parse_condition
 
-RUNNING_FWD = {"power": "ON", "direction": "FWD", "running": True, "source": "PANEL",
-               "guard_fitted": True, "enclosure_closed": True}  # facts without a default
+# The motor drive's facts without a default, confirmed: guard, enclosure, no fault cause.
+FACTS = {"guard_fitted": True, "enclosure_closed": True, "estop_cause_removed": True,
+         "fault_cause": False}
+RUNNING_FWD = {"power": "ON", "direction": "FWD", "running": True, "source": "PANEL", **FACTS}
 REV_FORMS = [step("toggle", "DIRECTION", "REV"), step("rotate", "DIRECTION", "REV"),
              step("rotate", "DIRECTION", -45, unit="deg"),
              step("rotate", "DIRECTION", "-45 deg"),
@@ -67,7 +69,7 @@ def test_an_angle_form_is_the_same_action_and_matches_the_same_patterns() -> Non
 def test_an_angle_between_detents_counts_as_no_position() -> None:
     steps = [step("rotate", "DIRECTION", 20, unit="deg"),
              step("verify", condition="direction == FWD")]
-    opt, ref = _shipped(steps, {"power": "ON", "guard_fitted": True, "enclosure_closed": True})
+    opt, ref = _shipped(steps, {"power": "ON", **FACTS})
     assert opt == ref == {("parameter", "detent:DIRECTION", 1)}
     r = run("motor_drive", steps, {"power": "ON"}, folder=SHIPPED)
     assert r.rollout.stopped == 1 and not r.accepted
@@ -151,7 +153,7 @@ def test_the_shipped_positional_controls_give_their_angles() -> None:
 def test_both_verifiers_read_a_detent_edge_alike(angle: float, fault: str | None) -> None:
     """A rounding-sized offset still lands on its detent, a measurable one does not."""
     steps = [step("rotate", "DIRECTION", angle, unit="deg")]
-    opt, ref = _shipped(steps, {"power": "ON", "guard_fitted": True, "enclosure_closed": True,
+    opt, ref = _shipped(steps, {"power": "ON", **FACTS,
                                 "direction": "OFF", "dir_off_s": 5})
     assert opt == ref
     assert {r for kind, r, _ in opt if kind == "parameter"} == ({fault} if fault else set())

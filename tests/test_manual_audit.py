@@ -5,6 +5,7 @@ justifies one statement with a specific reason, never several and never for noth
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -207,3 +208,13 @@ def test_lint_audit_prints_the_table_and_lists_statements_in_json(tmp_path: Path
     assert sarif["runs"][0]["properties"]["audit"][0]["uncited"] == 4
     main(["lint", "--no-semantic", "--format", "json", spec])
     assert isinstance(json.loads(capsys.readouterr().out), list)
+
+
+def test_the_shipped_specs_cite_or_justify_every_manual_statement(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """`lint --audit specs/`: every statement of the four manuals cited or waived, no warning."""
+    assert main(["lint", "--audit", "--fail-level", "warning", str(ROOT / "specs")]) == 0
+    out = capsys.readouterr().out
+    assert "0 errors, 0 warnings" in out
+    done = re.search(r"manual audit: (\d+)/(\d+) statements cited or justified \(100\.0%\)", out)
+    assert done and done[1] == done[2] and int(done[1]) > 600, out[-300:]
