@@ -12,7 +12,7 @@ from macoplanner.cli import main
 def test_the_generated_benchmark_spec_is_lint_clean(tmp_path: Path, capsys) -> None:
     lines, devices = load_benchmark("lint_bench").generate(tmp_path, 600)
     assert lines >= 600 and devices >= 2
-    rc = main(["lint", "--fail-level", "warning", str(tmp_path)])
+    rc = main(["lint", "--no-audit", "--fail-level", "warning", str(tmp_path)])
     out = capsys.readouterr().out
     assert rc == 0, out
     assert "0 errors, 0 warnings" in out

@@ -25,7 +25,7 @@ STATIC_CODES = {"E002", "E010", "E011", "E012", "E013", "E014", "E015", "E016", 
 def lint(path: Path) -> list:
     result = load_spec([path])
     assert result.ok, result.diagnostics
-    return static_checks(result).diagnostics
+    return static_checks(result, audit=False).diagnostics  # fixtures: their manuals unaudited
 
 
 @pytest.mark.parametrize("path", FIXTURES, ids=[p.stem for p in FIXTURES])
@@ -65,7 +65,7 @@ def test_fixture_folder_lints_as_one_spec() -> None:
     result = load_spec([SPECS / "lint"])
     assert result.ok
     assert {d.name for d in result.spec.devices} >= {"lint_clean", "lint_e010a"}
-    together = {(Path(d.file).name, d.code, d.line) for d in static_checks(result).diagnostics}
+    together = {(Path(d.file).name, d.code, d.line) for d in static_checks(result, audit=False).diagnostics}
     alone = {(p.name, c, ln) for p in FIXTURES for c, ln, _ in expectations(p)}
     assert together == alone
 
@@ -122,6 +122,6 @@ def test_names_resolve_across_included_files(tmp_path: Path) -> None:
         "  mode LOADED = LOAD_SWITCH == ON & lood == ON @m:1\n}\n")
     result = load_spec([tmp_path / "main.maco"])
     assert result.ok
-    (d,) = static_checks(result).diagnostics
+    (d,) = static_checks(result, audit=False).diagnostics
     assert (Path(d.file).name, d.code, d.line, d.column) == ("more.maco", "E010", 3, 37)
     assert d.help == "did you mean 'load'?"

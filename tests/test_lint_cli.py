@@ -64,7 +64,7 @@ def example(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    rc = main(["lint", *argv])
+    rc = main(["lint", "--no-audit", *argv])  # the fixtures' manuals are not audited
     out, err = capsys.readouterr()
     return rc, out, err
 

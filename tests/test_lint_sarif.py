@@ -101,7 +101,7 @@ SARIF_SUBSET = {
 
 
 def sarif(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, dict]:
-    rc = main(["lint", "--format", "sarif", *argv])
+    rc = main(["lint", "--no-audit", "--format", "sarif", *argv])
     return rc, json.loads(capsys.readouterr().out)
 
 

@@ -27,7 +27,7 @@ SEMANTIC_CODES = {"E060", "E061", "W062", "W063", "E064", "E065"}
 def lint(*paths: Path) -> list:
     result = load_spec(list(paths))
     assert result.ok, result.diagnostics
-    return static_checks(result).diagnostics + semantic_checks(result, verify=check)
+    return static_checks(result, audit=False).diagnostics + semantic_checks(result, verify=check)
 
 
 def one(path: Path, code: str, line: int | None = None):
@@ -126,7 +126,7 @@ def test_rejected_procedure_cites_the_manual_and_the_rule() -> None:
 def test_shipped_specs_are_semantically_clean() -> None:
     """(Their lint time is printed by benchmarks/lint_bench.py.)"""
     result = load_spec([ROOT / "specs"])
-    assert static_checks(result).diagnostics == []
+    assert static_checks(result, audit=False).diagnostics == []
     assert semantic_checks(result, verify=check) == []
 
 
@@ -138,9 +138,9 @@ def test_example_is_semantically_clean() -> None:
 
 def test_lint_cli_runs_the_semantic_layer(capsys: pytest.CaptureFixture[str]) -> None:
     path = str(SPECS / "semantic" / "e065_procedure_rejected.maco")
-    assert main(["lint", path]) == 1
+    assert main(["lint", "--no-audit", path]) == 1
     assert "error[E065]" in capsys.readouterr().out
-    assert main(["lint", "--no-semantic", path]) == 0
+    assert main(["lint", "--no-audit", "--no-semantic", path]) == 0
     assert main(["lint", str(ROOT / "specs")]) == 0
 
 

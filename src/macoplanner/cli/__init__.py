@@ -35,8 +35,10 @@ def _lint_arguments(p: argparse.ArgumentParser) -> None:
                    help="lowest severity that makes the exit code 1 (default: error)")
     p.add_argument("--summary", action="store_true", help="print the inventory of each device")
     p.add_argument("--audit", action="store_true",
-                   help="report every safety-relevant manual statement the spec neither cites "
-                        "nor waives (W070), and print the coverage of each manual")
+                   help="print the coverage of each manual by the spec (every safety-relevant "
+                        "statement neither cited nor waived is reported as W070 in any case)")
+    p.add_argument("--no-audit", action="store_true",
+                   help="leave the manual audit (W070) out, e.g. while a spec is being written")
     p.add_argument("--explain", metavar="CODE", help="explain a diagnostic code and exit")
     p.add_argument("--no-semantic", action="store_true",
                    help="skip the semantic checks (automata, z3, procedure replay)")

@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from macoplanner.grammar.loader import LoadResult
 
 USAGE = ("usage: macoplanner lint [--format {human,json,sarif}] [--fail-level {error,warning}] "
-         "[--summary] [--audit] [--no-semantic] PATH...\n       macoplanner lint --explain CODE")
+         "[--summary] [--audit | --no-audit] [--no-semantic] PATH...\n       macoplanner lint --explain CODE")
 SEMANTIC_MODULE = "macoplanner.compiler.lint.semantic"
 
 
@@ -54,7 +54,7 @@ def run_lint(args: argparse.Namespace) -> int:
     from macoplanner.compiler.lint.checks import static_checks
     from macoplanner.compiler.lint.inventory import inventory
 
-    audit = bool(getattr(args, "audit", False))
+    audit = not getattr(args, "no_audit", False)
     report = static_checks(result, audit=audit)
     diags = report.diagnostics
     if not getattr(args, "no_semantic", False) and not _has_errors(diags):
@@ -62,7 +62,7 @@ def run_lint(args: argparse.Namespace) -> int:
     extras: dict[str, Any] = {}
     if getattr(args, "summary", False):
         extras["summary"] = [inventory(d, report.coverage[d.name]) for d in result.spec.devices]
-    if audit:
+    if audit and getattr(args, "audit", False):
         extras["audit"] = report.audit
     _emit(fmt, diags, result.sources(), len(result.files), extras)
     threshold = SEVERITY_RANK[getattr(args, "fail_level", "error") or "error"]

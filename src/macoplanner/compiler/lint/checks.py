@@ -33,9 +33,10 @@ class StaticReport:
     audit: list[AuditRow] = field(default_factory=list)
 
 
-def static_checks(result: LoadResult, audit: bool = False) -> StaticReport:
-    """Every static check on every device of a spec that loaded without errors; `audit`
-    also reports each manual statement the spec neither cites nor waives (W070)."""
+def static_checks(result: LoadResult, audit: bool = True) -> StaticReport:
+    """Every static check on every device of a spec that loaded without errors, with the
+    manual audit (W070: a manual statement the spec neither cites nor waives) unless `audit`
+    is False."""
     sources = {f: SourceText(f, pf.text) for f, pf in result.files.items()}
     manuals = Manuals()
     diags: list[Diagnostic] = []
