@@ -231,31 +231,29 @@ class Checks:
 
     def renaming(self, plan: Plan, opt: Outcome) -> Failure | None | bool:
         """A failure, None (renaming changed nothing), or False (nothing to rename)."""
-        renamed = rename(plan, self.cd)
-        if renamed is None:
-            return False
-        got = self.optimized(renamed)
-        if got.signature() == opt.signature():
-            return None
-        return Failure("renaming", "writing the plan's quantities in other units changes the "
-                       f"outcome: {difference(opt, got)}", plan, ("renaming", *fault(opt, got)),
-                       {"renamed_plan": renamed, "optimized": opt.to_json(),
-                        "renamed": got.to_json()})
-
+        return self._same_outcome("renaming", rename(plan, self.cd), plan, opt, "renamed",
+                                  "writing the plan's quantities in other units")
 
     def detent(self, plan: Plan, opt: Outcome) -> Failure | None | bool:
         """A failure, None (the detent angles changed nothing), or False (no step to write
         as an angle)."""
-        turned = at_detents(plan, self.cd)
-        if turned is None:
+        return self._same_outcome("detent", at_detents(plan, self.cd), plan, opt, "turned",
+                                  "writing the positions as their detent angles")
+
+    def _same_outcome(self, check: str, rewritten: Plan | None, plan: Plan, opt: Outcome,
+                      label: str, what: str) -> Failure | None | bool:
+        """A metamorphic check: the rewritten plan must get the same verdict and violations
+        (False when the rewriting had nothing to change)."""
+        if rewritten is None:
             return False
-        got = self.optimized(turned)
+        got = self.optimized(rewritten)
         if got.signature() == opt.signature():
             return None
-        return Failure("detent", "writing the positions as their detent angles changes the "
-                       f"outcome: {difference(opt, got)}", plan, ("detent", *fault(opt, got)),
-                       {"turned_plan": turned, "optimized": opt.to_json(),
-                        "turned": got.to_json()})
+        return Failure(check, f"{what} changes the outcome: {difference(opt, got)}", plan,
+                       (check, *fault(opt, got)),
+                       {f"{label}_plan": rewritten, "optimized": opt.to_json(),
+                        label: got.to_json()})
+
 
 def at_detents(plan: Plan, cd: CompiledDevice) -> Plan | None:
     """The plan with every step naming a position of a control with angles written as the
