@@ -120,3 +120,36 @@ def test_a_tripped_breaker_in_the_start_state_is_a_trip() -> None:
     counted = {"breaker_tripped": True, "breaker_trips": 1}
     assert not any(f.rule == "breaker_trip_counted"
                    for f in run("engine", wait, counted, folder=SHIPPED).findings)
+
+
+GUARDED = """device toy {
+  manual m "toy.md"
+  state f: bool = unknown @m:1 "line one"
+  state done: bool = false @m:2
+  control B: button @m:1
+  control C: button @m:1
+  action press(B) {
+    set done = true when f @m:2
+  } @m:2
+  safety c_only_without_f: when f forbid press(C) @m:2
+}
+"""
+
+
+def test_reach_never_relies_on_the_value_an_unconfirmed_fact_was_searched_at(
+        tmp_path: Path) -> None:
+    """f is searched at true (the value no constraint reads as permitting), where press(B)
+    reaches the goal; with f unknown it may not, so the plan is refused, never verified."""
+    from macoplanner.compiler.pddl.task import resolve
+    from macoplanner.planner_bridge.fast_downward import solve_task
+    from macoplanner.planner_bridge.refine import Disagreement
+    from pddl_support import handle
+
+    compile_text(tmp_path, GUARDED)
+    h = handle("toy", tmp_path)
+    task = resolve(h.linked, {}, {"done": True})
+    assert task.assumed == {"f": True}
+    with pytest.raises(Disagreement, match="relies on f"):
+        solve_task(h, task)
+    confirmed = resolve(h.linked, {"f": True}, {"done": True})
+    assert solve_task(h, confirmed).reachable

@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 from macoplanner.compiler.pddl.loading import DeviceHandle
 from macoplanner.compiler.pddl.task import ResolvedTask
 from macoplanner.compiler.semantics.patterns import Action
+from macoplanner.compiler.semantics.values import UNKNOWN
 from macoplanner.ir_schema.plan import Plan
 from macoplanner.planner_bridge.proposer import Infeasible, ProposalTask
 from macoplanner.planner_bridge.refine import Disagreement
@@ -187,6 +188,7 @@ def solve_task(handle: DeviceHandle, task: ResolvedTask, *, universe: Any = None
         if new:  # the planner found another shortest plan that a rule not yet encoded forbids
             start = out.enforced | new
             continue
+        _verify_without_assumptions(linked, handle.name, task, actions)
         plan = plan_json(handle, task.initial_state, actions)
         _verify_document(handle, plan, actions)
         texts = describe(out.exploration, run.actions, actions)
@@ -313,3 +315,21 @@ class FastDownwardProposer:
 
 def from_context(ctx: ProposerContext) -> FastDownwardProposer:
     return FastDownwardProposer(list(ctx.specs))
+
+
+def _verify_without_assumptions(linked: Any, device: str, task: ResolvedTask,
+                                actions: list[Any]) -> None:
+    """The plan must also be accepted with the unconfirmed facts left unknown: the value they
+    were searched at is an assumption, and no step may rely on it (fail closed)."""
+    if not task.assumed:
+        return
+    from macoplanner.planner_bridge import refine
+
+    names = [s.name for s in linked.cd.symbols.slots]
+    x0 = [UNKNOWN if n in task.assumed else v for n, v in zip(names, task.x0, strict=True)]
+    result = refine.verify_actions(linked, actions, x0)
+    if result.findings or (task.goal is not None
+                           and not refine.holds(task.goal, result.rollout.final)):
+        raise Disagreement(f"{device}: the plan relies on {', '.join(sorted(task.assumed))}, "
+                           "which the task does not confirm; confirm them in the initial "
+                           "state", actions, result.findings)
