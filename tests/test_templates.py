@@ -140,6 +140,16 @@ def test_next_after_an_action_is_the_following_step(tmp_path: Path) -> None:
     assert _verdict(tmp_path, NEXT_ACTION, _press("C")) == {("r", 1)}
 
 
+def test_next_reads_a_condition_in_the_state_after_the_step(tmp_path: Path) -> None:
+    """`after c next hazard`: hazard must hold after the step taken once c holds; that it
+    holds in the state c held in is not enough (that would be G(c -> hazard))."""
+    rule = 'rule r: after c next hazard @m:1 "line one"'
+    both = {"c": True, "hazard": True}
+    assert _verdict(tmp_path, rule, [], both) == {("r", 0)}  # no step taken: unanswered
+    assert _verdict(tmp_path, rule, _press("D"), both) == set()  # hazard holds after it
+    assert _verdict(tmp_path, rule, _press("K"), both) == {("r", 1)}  # K clears it
+
+
 @pytest.mark.parametrize("rule", [PRECEDENCE, FIRST, NEXT_ACTION,
                                   'rule r: after c within 0 s hazard @m:1 "line one"'])
 def test_fmt_prints_each_template_as_written(tmp_path: Path, rule: str) -> None:

@@ -465,12 +465,16 @@ def template_formula(template: str, args: Sequence[X.Expr], span: Span | None = 
         return WeakUntil(Not(f[1], span=span), f[0], span=span)
     if template in ("response", "response_within"):  # G(a -> F b)
         return Always(Implies(f[0], Eventually(f[1], span=span), span=span), span=span)
-    if template == "next":  # b is the next step: G(a -> X b) after an action, else G(a -> b)
+    if template == "next":  # b is the next step: G(a -> b) when a reads only the state and
+        # b only the action taken from it (the same letter), else G(a -> X b)
         from macoplanner.ir_schema import expr as X
 
-        acts = any(isinstance(g, Atom) and isinstance(g.expr, X.Pattern)
-                   for g in subformulas(f[0]))
-        then = Next(f[1], span=span) if acts else f[1]
+        def reads(g: Formula, action: bool) -> bool:
+            return any(isinstance(h, Atom) and isinstance(h.expr, X.Pattern) is action
+                       for h in subformulas(g))
+
+        same = not reads(f[0], True) and not reads(f[1], False)
+        then = f[1] if same else Next(f[1], span=span)
         return Always(Implies(f[0], then, span=span), span=span)
     if template == "absence":  # G(a -> G !b)
         return Always(Implies(f[0], Always(Not(f[1], span=span), span=span), span=span),
