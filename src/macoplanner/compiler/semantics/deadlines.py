@@ -21,6 +21,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from macoplanner.compiler.semantics.conditions import and3, not3, or3
+
 if TYPE_CHECKING:
     from macoplanner.ir_schema import ltlf as L
 
@@ -61,22 +63,20 @@ def plain(f: L.Formula) -> Prop:
 
 
 def value(p: Prop, atom: AtomValue) -> bool | None:
-    """Kleene value of a propositional formula (a template argument) at one position."""
+    """Kleene value of a propositional formula (a template argument) at one position, in the
+    connectives of `conditions`."""
     if isinstance(p, bool):
         return p
     if p[0] == "atom":
         return atom(p[1])
     if p[0] == "not":
-        v = value(p[1], atom)
-        return None if v is None else not v
+        return not3(value(p[1], atom))
     a, b = value(p[1], atom), value(p[2], atom)
     if p[0] == "iff":
         return None if a is None or b is None else a == b
     if p[0] == "implies":
-        a = None if a is None else not a
-    if p[0] == "and":
-        return False if a is False or b is False else (None if a is None or b is None else True)
-    return True if a is True or b is True else (None if a is None or b is None else False)
+        return or3(not3(a), b)
+    return and3(a, b) if p[0] == "and" else or3(a, b)
 
 
 def late(trigger: Prop, response: Prop, bound_s: float,
