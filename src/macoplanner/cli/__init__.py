@@ -34,11 +34,12 @@ def _lint_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fail-level", choices=("error", "warning"), default="error",
                    help="lowest severity that makes the exit code 1 (default: error)")
     p.add_argument("--summary", action="store_true", help="print the inventory of each device")
-    p.add_argument("--audit", action="store_true",
-                   help="print the coverage of each manual by the spec (every safety-relevant "
-                        "statement neither cited nor waived is reported as W070 in any case)")
-    p.add_argument("--no-audit", action="store_true",
-                   help="leave the manual audit (W070) out, e.g. while a spec is being written")
+    audit = p.add_mutually_exclusive_group()
+    audit.add_argument("--audit", action="store_true",
+                       help="print the coverage of each manual by the spec (every safety-relevant "
+                            "statement neither cited nor waived is W070 in any case)")
+    audit.add_argument("--no-audit", action="store_true",
+                       help="leave the manual audit (W070) out, e.g. while a spec is written")
     p.add_argument("--explain", metavar="CODE", help="explain a diagnostic code and exit")
     p.add_argument("--no-semantic", action="store_true",
                    help="skip the semantic checks (automata, z3, procedure replay)")

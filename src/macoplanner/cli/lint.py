@@ -62,7 +62,7 @@ def run_lint(args: argparse.Namespace) -> int:
     extras: dict[str, Any] = {}
     if getattr(args, "summary", False):
         extras["summary"] = [inventory(d, report.coverage[d.name]) for d in result.spec.devices]
-    if audit and getattr(args, "audit", False):
+    if getattr(args, "audit", False):
         extras["audit"] = report.audit
     _emit(fmt, diags, result.sources(), len(result.files), extras)
     threshold = SEVERITY_RANK[getattr(args, "fail_level", "error") or "error"]
